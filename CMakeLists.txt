@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.10)
+project(helix_rod)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra -Werror=return-type)
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp geometry_msgs nav_msgs visualization_msgs diagnostic_msgs std_msgs
+  tf2 tf2_ros tf2_geometry_msgs tf2_eigen message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(GSL REQUIRED)
+
+add_message_files(FILES RodParameters.msg RodConfiguration.msg)
+add_service_files(FILES SolveRod.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES helix_rod_core
+  CATKIN_DEPENDS message_runtime geometry_msgs nav_msgs visualization_msgs std_msgs
+  DEPENDS EIGEN3 GSL)
+
+# --- ROS-free core: Eigen + GSL only --------------------------------------------------------------
+# Every src/core/*.cpp belongs to the core; nothing there may include a ROS header.
+file(GLOB HELIX_ROD_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+add_library(helix_rod_core ${HELIX_ROD_CORE_SOURCES})
+target_include_directories(helix_rod_core PUBLIC include)
+target_include_directories(helix_rod_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(helix_rod_core GSL::gsl GSL::gslcblas)
+
+# --- ROS node --------------------------------------------------------------------------------------
+add_library(helix_rod_ros src/node/rod_node.cpp src/node/conversions.cpp)
+target_include_directories(helix_rod_ros PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(helix_rod_ros helix_rod_core ${catkin_LIBRARIES})
+add_dependencies(helix_rod_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+
+add_executable(helix_rod_node src/node/main.cpp)
+target_link_libraries(helix_rod_node helix_rod_ros)
+
+install(TARGETS helix_rod_core helix_rod_ros helix_rod_node
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch rviz config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+catkin_install_python(PROGRAMS scripts/load_sweep.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# --- Benchmarks and the error-vs-runtime report (bench/ owns its own CMakeLists) -------------------
+if(EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+# --- Tests -----------------------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  # Every test/core/*.cpp is a gtest source of the ROS-free core (no master needed).
+  file(GLOB HELIX_ROD_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
+  if(NOT HELIX_ROD_CORE_TESTS)
+    message(FATAL_ERROR "no core tests found in test/core")
+  endif()
+  catkin_add_gtest(test_core ${HELIX_ROD_CORE_TESTS})
+  target_link_libraries(test_core helix_rod_core ${GTEST_MAIN_LIBRARIES})
+  add_rostest_gtest(test_node test/node/test_node.test test/node/test_node.cpp)
+  target_link_libraries(test_node helix_rod_ros ${catkin_LIBRARIES})
+  add_dependencies(test_node ${PROJECT_NAME}_generate_messages_cpp)
+endif()

@@ -1,0 +1,15 @@
+# helix_rod_node defaults: the paper's Table 1 material and length (identical to the built-in defaults).
+youngs_modulus: 3.89e+9  # E [Pa] (YAML 1.1 needs the sign: 3.89e9 would be a string)
+poisson_ratio: 0.25      # nu [-]
+diameter: 0.005          # d [m] (0.5 cm)
+length: 0.040            # L [m] (40 mm)
+base_frame: rod_base
+tip_frame: rod_tip
+axis_frame: rod_axis
+samples: 100             # centerline samples
+tube_sides: 16           # sides of the tube mesh
+tf_timeout: 0.05         # [s] wait for the transform of a wrench's frame
+tf_rate: 10.0            # [Hz] periodic re-broadcast of rod_tip and rod_axis
+branch_jump: 0.5         # [rad] beta jump above which the followed branch counts as lost (fold)
+follow_branch: true      # continuation from the previous branch
+tube_color: [1.0, 0.45, 0.0, 1.0]

@@ -1,0 +1,143 @@
+/**
+ * @file helix.h
+ * @brief Helical equilibria of an isotropic Kirchhoff rod under an end wrench (physics.md §2–6, §8).
+ *
+ * ROS-free: Eigen only. All vectors are expressed in the base frame; the rod's base (s = 0) is at the
+ * origin of that frame, its tip at s = L. SI units.
+ *
+ * Conventions (physics.md §2): the load (F_vec, M_vec) acts ON the rod at its tip, the moment taken about
+ * the tip point. A branch is a signed angle beta between the tip tangent and the helix axis k, with
+ * theta = |beta|, chi = sign(beta); t = sin(beta) e_psi + cos(beta) k at the tip.
+ */
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "helix_rod/material.h"
+
+namespace helix_rod {
+
+using Vec3 = Eigen::Vector3d;
+using Quat = Eigen::Quaterniond;
+
+/// Same numbering as RodConfiguration.msg.
+enum class Status : std::uint8_t {
+  OK = 0,              ///< a helix with positive radius
+  STRAIGHT = 1,        ///< |M_perp| = 0 (to rounding): straight twisted rod along +-F
+  NO_EQUILIBRIUM = 2,  ///< the load admits no equilibrium of the requested kind
+  INVALID_INPUT = 3,   ///< NaN/Inf, zero load, invalid rod: see message
+  PURE_COUPLE = 4,     ///< F = 0 (to rounding): pure couple, axis along M, straight rod along +-M
+  GENERAL = 5,         ///< a non-helical elliptic configuration (see elliptic.h)
+};
+
+/// Human-readable status name ("OK", "STRAIGHT", ...).
+const char* toString(Status s);
+
+/// Whether a branch is a simple root of h(beta) or (nearly) a fold h(beta) = h'(beta) = 0.
+enum class RootType : std::uint8_t { SIMPLE = 0, FOLD = 1 };
+
+/// A rigid pose in the base frame.
+struct Pose {
+  Vec3 position = Vec3::Zero();
+  Quat orientation = Quat::Identity();
+};
+
+/**
+ * @brief One helical equilibrium branch, fully described.
+ *
+ * Quantities that do not apply to a status are 0 (never NaN): e.g. pitch and turns of a straight rod.
+ */
+struct HelixBranch {
+  Status status = Status::OK;
+  double beta = 0.0;       ///< signed tip angle between tangent and axis [rad], in (-pi, pi]
+  double sin_beta = 0.0;   ///< sin(beta), kept separately for precision near 0 and pi
+  double cos_beta = 1.0;   ///< cos(beta)
+  double theta = 0.0;      ///< |beta| [rad], angle between tangent and axis
+  int chi = 0;             ///< rotation sense about k, +-1 (0 for a straight rod)
+  double radius = 0.0;     ///< R [m]
+  double omega = 0.0;      ///< psi' = chi sin(theta)/R [rad/m], signed rotation rate about k
+  double twist_rate = 0.0;     ///< u3 = M3 / C [rad/m]
+  double axial_force = 0.0;    ///< F signed along k [N]
+  double axial_moment = 0.0;   ///< M_par = m . k [N m]
+  double twist_moment = 0.0;   ///< M3 = m . t [N m]
+  double curvature = 0.0;      ///< kappa = sin^2(theta)/R [1/m]
+  double torsion = 0.0;        ///< tau = chi sin(theta) cos(theta)/R [1/m]
+  double pitch = 0.0;          ///< signed pitch along k, 2 pi R cot(theta) [m]
+  double turns = 0.0;          ///< L sin(theta) / (2 pi R) [-]
+  double helix_angle = 0.0;    ///< alpha = pi/2 - theta [rad]
+  int handedness = 0;          ///< +1 right (chi cos(theta) > 0), -1 left, 0 undefined
+  bool tension = false;        ///< F cos(theta) > 0 (n . t > 0)
+  RootType root_type = RootType::SIMPLE;
+  double fold_measure = 1.0;   ///< |h'(beta)| normalised; near 0 at a fold
+  Vec3 axis_point = Vec3::Zero();      ///< a point of the helix axis [m]
+  Vec3 axis_direction = Vec3::UnitZ(); ///< unit k
+  Vec3 e_psi_tip = Vec3::UnitX();      ///< e_psi at the tip (unit)
+  Vec3 e_rho_tip = Vec3::UnitY();      ///< e_rho at the tip (unit, from axis to tip)
+  Pose tip_pose;   ///< position r(L); orientation: x = tangent, y = principal normal (-e_rho), z = binormal
+  Pose base_pose;  ///< position 0 (base at the origin); orientation as tip_pose at s = 0
+  // The paper's integral constants (physics.md §6) with zeta axis = k.
+  double a = 0.0, l = 0.0, m = 0.0, p = 0.0;
+  std::vector<double> roots;   ///< roots of f, ascending; the helix's double root appears twice
+  double energy = 0.0;         ///< elastic energy L/2 (A kappa^2 + C u3^2) [J]
+  double residual = 0.0;       ///< max relative error of equations (1), (2), (4)
+  double length = 0.0;         ///< L [m] used to build this branch
+};
+
+/// Result of an equilibrium solve: every branch, ascending beta.
+struct Solution {
+  Status status = Status::INVALID_INPUT;  ///< overall status (status of the branches or the error)
+  std::string message;                    ///< empty on success, else why not
+  std::vector<HelixBranch> branches;      ///< ascending beta
+  double solve_time = 0.0;                ///< wall time of the solve [s]
+  bool ok() const { return !branches.empty(); }
+};
+
+/// A rod ready to solve: stiffnesses and length.
+struct Rod {
+  Stiffness stiffness;
+  double length = 0.0;
+  static Rod fromParameters(const core::RodParameters& p) { return Rod{helix_rod::stiffness(p), p.length}; }
+};
+
+/**
+ * @brief Inverse problem A (physics.md §4): the full tip wrench -> every helical branch.
+ * @param force  F_vec on the tip [N], base-frame components
+ * @param torque M_vec on the tip about the tip point [N m], base-frame components
+ */
+Solution solveWrench(const Rod& rod, const Vec3& force, const Vec3& torque);
+
+/**
+ * @brief Inverse problem B (physics.md §5): axial load -> the unique helix.
+ *
+ * The axis is the base frame's +z; the tip's e_psi is +x, so the tip wrench is F z + M_par z + F R x.
+ * @param axial_force F signed along the axis [N]; @param axial_moment M_par [N m]; @param twist_moment M3 [N m]
+ */
+Solution solveAxial(const Rod& rod, double axial_force, double axial_moment, double twist_moment);
+
+/**
+ * @brief The branch rule. With @p previous: the branch nearest to it (smallest |beta - beta_prev|,
+ * then tip-tangent angle), so shapes change continuously as the load changes. Without: the tension branch
+ * of lowest elastic energy, else the branch of lowest energy.
+ * @return index into sol.branches, or -1 if there are none.
+ */
+int selectBranch(const Solution& sol, const HelixBranch* previous = nullptr);
+
+/// Distance used by selectBranch between two branches (radians of beta plus tangent angle).
+double branchDistance(const HelixBranch& a, const HelixBranch& b);
+
+/// The tip wrench (base frame) that holds branch @p b: F k and M_par k + F R e_psi.
+void branchWrench(const HelixBranch& b, Vec3* force, Vec3* torque);
+
+/// Position r(s) of the centerline of @p b in the base frame, s in [0, L].
+Vec3 positionAt(const HelixBranch& b, double s);
+
+/// Frame at s: columns tangent, principal normal (-e_rho), binormal.
+Eigen::Matrix3d frameAt(const HelixBranch& b, double s);
+
+}  // namespace helix_rod

@@ -1,0 +1,36 @@
+/**
+ * @file conversions.h
+ * @brief Core types -> ROS messages (the only place where the two meet).
+ */
+#pragma once
+
+#include <geometry_msgs/Pose.h>
+#include <nav_msgs/Path.h>
+#include <std_msgs/Header.h>
+#include <visualization_msgs/Marker.h>
+
+#include <string>
+#include <vector>
+
+#include "helix_rod/RodConfiguration.h"
+#include "helix_rod/centerline.h"
+#include "helix_rod/helix.h"
+
+namespace helix_rod {
+
+geometry_msgs::Pose toPoseMsg(const Pose& p);
+
+/// RodConfiguration of one branch; branch_index/branch_count/solve_time/method are filled by the caller.
+RodConfiguration toConfigurationMsg(const HelixBranch& b, const std_msgs::Header& header, double diameter);
+
+/// An error configuration: status and message set, every number 0.
+RodConfiguration errorConfiguration(Status status, const std::string& message, const std_msgs::Header& header);
+
+/// The centerline as a Path (one PoseStamped per sample, x axis along the tangent).
+void toPathMsg(const std::vector<CenterlineSample>& samples, const std_msgs::Header& header, nav_msgs::Path* path);
+
+/// The tube as one TRIANGLE_LIST marker (points in the header frame, scale 1).
+void toTubeMarker(const std::vector<Vec3>& vertices, const std_msgs::Header& header, const std::string& ns, int id,
+                  const std::vector<double>& rgba, visualization_msgs::Marker* marker);
+
+}  // namespace helix_rod

@@ -1,0 +1,38 @@
+<launch>
+  <!-- helix_rod_node with config/default.yaml (the paper's Table 1 rod), an optional user overlay and rviz.
+       Every parameter argument left empty keeps the YAML value. -->
+  <arg name="rviz" default="true" doc="start rviz with rviz/helix_rod.rviz"/>
+  <arg name="config" default="$(find helix_rod)/config/default.yaml" doc="parameter file"/>
+  <arg name="user_config" default="" doc="optional YAML overlaid on config"/>
+  <arg name="node_name" default="helix_rod"/>
+  <arg name="output" default="screen"/>
+  <arg name="youngs_modulus" default="" doc="E [Pa], (0, 1e15]"/>
+  <arg name="poisson_ratio" default="" doc="nu, (-1, 0.5]"/>
+  <arg name="diameter" default="" doc="d [m], [1e-12, 10]"/>
+  <arg name="length" default="" doc="L [m], (0, 1e6]"/>
+  <arg name="base_frame" default=""/>
+  <arg name="tip_frame" default=""/>
+  <arg name="axis_frame" default=""/>
+  <arg name="samples" default="" doc="centerline samples, [2, 100000]"/>
+  <arg name="tube_sides" default="" doc="[3, 256]"/>
+  <arg name="initial_force" default="" doc="optional initial load [N], e.g. '[0, 0, 10]'"/>
+  <arg name="initial_torque" default="" doc="optional initial torque about the tip [N m], e.g. '[1, 0, 0]'"/>
+
+  <node pkg="helix_rod" type="helix_rod_node" name="$(arg node_name)" output="$(arg output)" required="true">
+    <rosparam command="load" file="$(arg config)"/>
+    <rosparam if="$(eval user_config != '')" command="load" file="$(arg user_config)"/>
+    <param if="$(eval youngs_modulus != '')" name="youngs_modulus" value="$(arg youngs_modulus)" type="double"/>
+    <param if="$(eval poisson_ratio != '')" name="poisson_ratio" value="$(arg poisson_ratio)" type="double"/>
+    <param if="$(eval diameter != '')" name="diameter" value="$(arg diameter)" type="double"/>
+    <param if="$(eval length != '')" name="length" value="$(arg length)" type="double"/>
+    <param if="$(eval base_frame != '')" name="base_frame" value="$(arg base_frame)" type="str"/>
+    <param if="$(eval tip_frame != '')" name="tip_frame" value="$(arg tip_frame)" type="str"/>
+    <param if="$(eval axis_frame != '')" name="axis_frame" value="$(arg axis_frame)" type="str"/>
+    <param if="$(eval samples != '')" name="samples" value="$(arg samples)" type="int"/>
+    <param if="$(eval tube_sides != '')" name="tube_sides" value="$(arg tube_sides)" type="int"/>
+    <rosparam if="$(eval initial_force != '')" param="initial_force" subst_value="true">$(arg initial_force)</rosparam>
+    <rosparam if="$(eval initial_torque != '')" param="initial_torque" subst_value="true">$(arg initial_torque)</rosparam>
+  </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find helix_rod)/rviz/helix_rod.rviz"/>
+</launch>

@@ -1,0 +1,56 @@
+# One equilibrium configuration of the rod, all vectors in header.frame_id (the base frame).
+# Quantities that do not apply to a status are 0, never NaN.
+Header header
+
+uint8 OK=0              # a helix with positive radius
+uint8 STRAIGHT=1        # torque parallel to force: straight twisted rod
+uint8 NO_EQUILIBRIUM=2  # the load admits no equilibrium of the requested kind
+uint8 INVALID_INPUT=3   # NaN/Inf, zero load, invalid rod or frame: see message
+uint8 PURE_COUPLE=4     # zero force: pure couple, straight rod along the torque
+uint8 GENERAL=5         # non-helical elliptic configuration
+uint8 status
+string message
+
+float64 radius          # R [m]
+float64 theta           # angle between tangent and helix axis [rad], in [0, pi]
+float64 helix_angle     # pi/2 - theta [rad]
+float64 pitch           # signed pitch along the axis, 2 pi R cot(theta) [m]
+float64 turns           # L sin(theta) / (2 pi R)
+float64 curvature       # kappa [1/m]
+float64 torsion         # tau [1/m]
+float64 twist_rate      # u3 = M3 / C [rad/m]
+float64 axial_force     # F signed along axis_direction [N]
+float64 axial_moment    # M_par = m . k [N m]
+float64 twist_moment    # M3 = m . t [N m]
+int8 chi                # rotation sense about the axis, +-1 (0: straight)
+int8 handedness         # +1 right, -1 left, 0 undefined
+bool tension            # F cos(theta) > 0
+
+# The paper's integral constants (zeta axis = axis_direction): p = 2F/A, l = M_par/A, m = M3/A,
+# a = |m_perp|^2/A^2 + p cos(theta); roots of f(g) = (a - p g)(1 - g^2) - (m - l g)^2, ascending.
+float64 a
+float64 l
+float64 m
+float64 p
+float64[] roots
+
+geometry_msgs/Point axis_point        # a point of the helix axis [m]
+geometry_msgs/Vector3 axis_direction  # unit axis k
+geometry_msgs/Pose tip_pose           # x axis = tangent, y = principal normal, z = binormal
+geometry_msgs/Pose base_pose          # base at the origin of the base frame
+
+float64 residual        # max relative error of the equilibrium equations (1), (2), (4)
+float64 solve_time      # [s]
+uint32 branch_index     # index of this branch in the ascending-beta list
+uint32 branch_count
+string method           # "direct" (closed form) or the method used
+
+# Additions beyond the contract.
+float64 beta            # signed tip angle (chi * theta) [rad]
+float64 energy          # elastic energy [J]
+bool fold               # the branch is (nearly) a double root: a fold of the branch set
+float64 fold_measure    # |h'(beta)| normalised; near 0 at a fold
+bool branch_lost        # the branch followed so far disappeared (fold); another one was picked
+float64 length          # L [m]
+float64 diameter        # d [m]
+float64 bending_strain  # kappa d / 2; beyond ~0.01-0.05 the linear-elastic Kirchhoff model leaves its range

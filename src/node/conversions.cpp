@@ -1,0 +1,103 @@
+#include "helix_rod/ros/conversions.h"
+
+namespace helix_rod {
+
+geometry_msgs::Pose toPoseMsg(const Pose& p) {
+  geometry_msgs::Pose m;
+  m.position.x = p.position.x();
+  m.position.y = p.position.y();
+  m.position.z = p.position.z();
+  m.orientation.x = p.orientation.x();
+  m.orientation.y = p.orientation.y();
+  m.orientation.z = p.orientation.z();
+  m.orientation.w = p.orientation.w();
+  return m;
+}
+
+RodConfiguration toConfigurationMsg(const HelixBranch& b, const std_msgs::Header& header, double diameter) {
+  RodConfiguration c;
+  c.header = header;
+  c.status = static_cast<uint8_t>(b.status);
+  c.radius = b.radius;
+  c.theta = b.theta;
+  c.helix_angle = b.helix_angle;
+  c.pitch = b.pitch;
+  c.turns = b.turns;
+  c.curvature = b.curvature;
+  c.torsion = b.torsion;
+  c.twist_rate = b.twist_rate;
+  c.axial_force = b.axial_force;
+  c.axial_moment = b.axial_moment;
+  c.twist_moment = b.twist_moment;
+  c.chi = static_cast<int8_t>(b.chi);
+  c.handedness = static_cast<int8_t>(b.handedness);
+  c.tension = b.tension;
+  c.a = b.a;
+  c.l = b.l;
+  c.m = b.m;
+  c.p = b.p;
+  c.roots = b.roots;
+  c.axis_point.x = b.axis_point.x();
+  c.axis_point.y = b.axis_point.y();
+  c.axis_point.z = b.axis_point.z();
+  c.axis_direction.x = b.axis_direction.x();
+  c.axis_direction.y = b.axis_direction.y();
+  c.axis_direction.z = b.axis_direction.z();
+  c.tip_pose = toPoseMsg(b.tip_pose);
+  c.base_pose = toPoseMsg(b.base_pose);
+  c.residual = b.residual;
+  c.beta = b.beta;
+  c.energy = b.energy;
+  c.fold = b.root_type == RootType::FOLD;
+  c.fold_measure = b.fold_measure;
+  c.length = b.length;
+  c.diameter = diameter;
+  c.bending_strain = 0.5 * b.curvature * diameter;
+  c.method = "direct";
+  return c;
+}
+
+RodConfiguration errorConfiguration(Status status, const std::string& message, const std_msgs::Header& header) {
+  RodConfiguration c;
+  c.header = header;
+  c.status = static_cast<uint8_t>(status);
+  c.message = message;
+  c.base_pose.orientation.w = 1.0;
+  c.tip_pose.orientation.w = 1.0;
+  return c;
+}
+
+void toPathMsg(const std::vector<CenterlineSample>& samples, const std_msgs::Header& header, nav_msgs::Path* path) {
+  path->header = header;
+  path->poses.resize(samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    geometry_msgs::PoseStamped& ps = path->poses[i];
+    ps.header = header;
+    ps.pose = toPoseMsg(Pose{samples[i].position, samples[i].orientation});
+  }
+}
+
+void toTubeMarker(const std::vector<Vec3>& vertices, const std_msgs::Header& header, const std::string& ns, int id,
+                  const std::vector<double>& rgba, visualization_msgs::Marker* m) {
+  m->header = header;
+  m->ns = ns;
+  m->id = id;
+  m->type = visualization_msgs::Marker::TRIANGLE_LIST;
+  m->action = visualization_msgs::Marker::ADD;
+  m->pose.orientation.w = 1.0;
+  m->scale.x = m->scale.y = m->scale.z = 1.0;
+  m->color.r = rgba[0];
+  m->color.g = rgba[1];
+  m->color.b = rgba[2];
+  m->color.a = rgba[3];
+  m->frame_locked = false;
+  m->points.resize(vertices.size());
+  for (std::size_t i = 0; i < vertices.size(); ++i) {
+    m->points[i].x = vertices[i].x();
+    m->points[i].y = vertices[i].y();
+    m->points[i].z = vertices[i].z();
+  }
+  m->colors.clear();
+}
+
+}  // namespace helix_rod

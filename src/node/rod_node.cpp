@@ -1,0 +1,372 @@
+#include "helix_rod/ros/rod_node.h"
+
+#include <geometry_msgs/Vector3Stamped.h>
+#include <nav_msgs/Path.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "helix_rod/ros/conversions.h"
+
+namespace helix_rod {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+template <class T>
+bool readParam(const ros::NodeHandle& nh, const std::string& name, T* value) {
+  if (!nh.hasParam(name)) return true;  // keep the built-in default
+  if (!nh.getParam(name, *value)) {
+    ROS_ERROR("helix_rod: parameter ~%s has the wrong type", name.c_str());
+    return false;
+  }
+  return true;
+}
+
+/// Doubles also accept a string that is a complete number: YAML 1.1 reads 3.89e9 (without a sign) as a string.
+template <>
+bool readParam<double>(const ros::NodeHandle& nh, const std::string& name, double* value) {
+  if (!nh.hasParam(name)) return true;
+  if (nh.getParam(name, *value)) return true;
+  std::string text;
+  if (nh.getParam(name, text)) {
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (end != text.c_str() && *end == '\0') {
+      *value = v;
+      return true;
+    }
+  }
+  ROS_ERROR("helix_rod: parameter ~%s has the wrong type (a number is expected)", name.c_str());
+  return false;
+}
+
+bool rangeError(const std::string& name, double v, const char* range) {
+  ROS_ERROR("helix_rod: invalid parameter ~%s = %g: valid range is %s", name.c_str(), v, range);
+  return false;
+}
+
+bool validFrame(const std::string& name, const std::string& frame) {
+  if (frame.empty() || frame[0] == '/' || frame.find(' ') != std::string::npos) {
+    ROS_ERROR("helix_rod: invalid parameter ~%s = '%s': a non-empty tf2 frame id without leading '/' or spaces",
+              name.c_str(), frame.c_str());
+    return false;
+  }
+  return true;
+}
+
+bool finite(const geometry_msgs::Vector3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+double seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+bool readParameters(const ros::NodeHandle& nh, NodeParameters* p) {
+  bool ok = true;
+  ok &= readParam(nh, "youngs_modulus", &p->rod.youngs_modulus);
+  ok &= readParam(nh, "poisson_ratio", &p->rod.poisson_ratio);
+  ok &= readParam(nh, "diameter", &p->rod.diameter);
+  ok &= readParam(nh, "length", &p->rod.length);
+  ok &= readParam(nh, "base_frame", &p->base_frame);
+  ok &= readParam(nh, "tip_frame", &p->tip_frame);
+  ok &= readParam(nh, "axis_frame", &p->axis_frame);
+  ok &= readParam(nh, "samples", &p->samples);
+  ok &= readParam(nh, "tube_sides", &p->tube_sides);
+  ok &= readParam(nh, "tf_timeout", &p->tf_timeout);
+  ok &= readParam(nh, "tf_rate", &p->tf_rate);
+  ok &= readParam(nh, "branch_jump", &p->branch_jump);
+  ok &= readParam(nh, "follow_branch", &p->follow_branch);
+  ok &= readParam(nh, "tube_color", &p->tube_color);
+  ok &= readParam(nh, "initial_force", &p->initial_force);
+  ok &= readParam(nh, "initial_torque", &p->initial_torque);
+  if (!ok) return false;
+
+  const std::string rodErr = validate(p->rod);
+  if (!rodErr.empty()) {
+    ROS_ERROR("helix_rod: parameter ~%s", rodErr.substr(std::string("invalid ").size()).c_str());
+    return false;
+  }
+  if (!validFrame("base_frame", p->base_frame) || !validFrame("tip_frame", p->tip_frame) ||
+      !validFrame("axis_frame", p->axis_frame))
+    return false;
+  if (p->tip_frame == p->base_frame || p->axis_frame == p->base_frame || p->axis_frame == p->tip_frame) {
+    ROS_ERROR("helix_rod: parameters ~base_frame, ~tip_frame and ~axis_frame must be three different frames");
+    return false;
+  }
+  if (p->samples < 2 || p->samples > 100000) return rangeError("samples", p->samples, "[2, 100000]");
+  if (p->tube_sides < 3 || p->tube_sides > 256) return rangeError("tube_sides", p->tube_sides, "[3, 256]");
+  if (!(p->tf_timeout >= 0.0 && p->tf_timeout <= 10.0)) return rangeError("tf_timeout", p->tf_timeout, "[0, 10] s");
+  if (!(p->tf_rate >= 0.0 && p->tf_rate <= 1000.0)) return rangeError("tf_rate", p->tf_rate, "[0, 1000] Hz");
+  if (!(p->branch_jump > 0.0 && p->branch_jump <= kPi))
+    return rangeError("branch_jump", p->branch_jump, "(0, pi] rad");
+  if (p->tube_color.size() != 4) {
+    ROS_ERROR("helix_rod: invalid parameter ~tube_color: 4 values [r, g, b, a] in [0, 1]");
+    return false;
+  }
+  for (double c : p->tube_color)
+    if (!(c >= 0.0 && c <= 1.0)) return rangeError("tube_color", c, "[0, 1] for each of r, g, b, a");
+  for (const auto* v : {&p->initial_force, &p->initial_torque}) {
+    const char* name = v == &p->initial_force ? "initial_force" : "initial_torque";
+    if (!v->empty() && v->size() != 3) {
+      ROS_ERROR("helix_rod: invalid parameter ~%s: empty or 3 finite values [x, y, z]", name);
+      return false;
+    }
+    for (double x : *v)
+      if (!std::isfinite(x)) return rangeError(name, x, "finite values");
+  }
+  if (p->initial_force.empty() != p->initial_torque.empty()) {
+    ROS_ERROR("helix_rod: parameters ~initial_force and ~initial_torque must be given together");
+    return false;
+  }
+  return true;
+}
+
+RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
+    : pnh_(pnh), params_(params), rod_(Rod::fromParameters(params.rod)), tf_listener_(tf_buffer_) {
+  config_pub_ = pnh_.advertise<RodConfiguration>("configuration", 1, true);
+  path_pub_ = pnh_.advertise<nav_msgs::Path>("centerline", 1, true);
+  marker_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("markers", 1, true);
+  diag_pub_ = pnh_.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
+  // Latest wins: a queue of one, so a flood of wrenches never builds a backlog.
+  wrench_sub_ = pnh_.subscribe("wrench", 1, &RodNode::wrenchCallback, this, ros::TransportHints().tcpNoDelay());
+  solve_srv_ = pnh_.advertiseService("solve", &RodNode::solveService, this);
+  if (params_.tf_rate > 0.0) tf_timer_ = pnh_.createTimer(ros::Duration(1.0 / params_.tf_rate), &RodNode::tfTimer, this);
+
+  ROS_INFO("helix_rod: E = %g Pa, nu = %g, d = %g m, L = %g m (A = %g N m^2, C = %g N m^2); frames %s -> %s, %s",
+           params_.rod.youngs_modulus, params_.rod.poisson_ratio, params_.rod.diameter, params_.rod.length,
+           rod_.stiffness.A, rod_.stiffness.C, params_.base_frame.c_str(), params_.tip_frame.c_str(),
+           params_.axis_frame.c_str());
+  if (!params_.initial_force.empty()) {
+    const Vec3 f(params_.initial_force[0], params_.initial_force[1], params_.initial_force[2]);
+    const Vec3 m(params_.initial_torque[0], params_.initial_torque[1], params_.initial_torque[2]);
+    std::string err;
+    if (!applyWrench(f, m, ros::Time::now(), &err)) reportError("initial load: " + err);
+  }
+}
+
+bool RodNode::toBaseFrame(const geometry_msgs::WrenchStamped& w, Vec3* force, Vec3* torque, std::string* error) {
+  if (!finite(w.wrench.force) || !finite(w.wrench.torque)) {
+    *error = "wrench contains NaN or Inf";
+    return false;
+  }
+  const std::string& frame = w.header.frame_id;
+  if (frame.empty() || frame == params_.base_frame) {
+    *force = Vec3(w.wrench.force.x, w.wrench.force.y, w.wrench.force.z);
+    *torque = Vec3(w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z);
+    return true;
+  }
+  try {
+    // Only the rotation applies: the torque is always taken about the tip point.
+    const geometry_msgs::TransformStamped T =
+        tf_buffer_.lookupTransform(params_.base_frame, frame, w.header.stamp, ros::Duration(params_.tf_timeout));
+    Eigen::Quaterniond q;
+    tf2::fromMsg(T.transform.rotation, q);
+    q.normalize();
+    *force = q * Vec3(w.wrench.force.x, w.wrench.force.y, w.wrench.force.z);
+    *torque = q * Vec3(w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z);
+    return true;
+  } catch (const tf2::TransformException& e) {
+    *error = "cannot express the wrench of frame '" + frame + "' in '" + params_.base_frame + "': " + e.what();
+    return false;
+  }
+}
+
+void RodNode::wrenchCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg) {
+  Vec3 f, m;
+  std::string err;
+  if (!toBaseFrame(*msg, &f, &m, &err) || !applyWrench(f, m, msg->header.stamp, &err)) reportError(err);
+}
+
+bool RodNode::applyWrench(const Vec3& force, const Vec3& torque, const ros::Time& stamp, std::string* error) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Solution sol = solveWrench(rod_, force, torque);
+  if (!sol.ok()) {
+    *error = std::string(toString(sol.status)) + ": " + sol.message;
+    return false;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  int idx = -1;
+  bool lost = false;
+  if (params_.follow_branch && have_branch_) {
+    idx = selectBranch(sol, &last_branch_);
+    if (std::fabs(std::remainder(sol.branches[idx].beta - last_branch_.beta, 2.0 * kPi)) > params_.branch_jump) {
+      lost = true;
+      idx = selectBranch(sol, nullptr);
+    }
+  } else {
+    idx = selectBranch(sol, nullptr);
+  }
+  const HelixBranch& b = sol.branches[idx];
+  if (lost)
+    ROS_WARN("helix_rod: the followed branch (beta = %.4f rad) disappeared (fold); switched to branch %d of %zu "
+             "(beta = %.4f rad) by the default rule",
+             last_branch_.beta, idx, sol.branches.size(), b.beta);
+  const ros::Time st = stamp.isZero() ? ros::Time::now() : stamp;
+  publishSolution(b, sol, idx, st, lost);
+  last_branch_ = b;
+  have_branch_ = true;
+  (void)t0;
+  return true;
+}
+
+void RodNode::publishSolution(const HelixBranch& b, const Solution& sol, int index, const ros::Time& stamp,
+                              bool lost) {
+  std_msgs::Header header;
+  header.stamp = stamp;
+  header.frame_id = params_.base_frame;
+
+  RodConfiguration cfg = toConfigurationMsg(b, header, params_.rod.diameter);
+  cfg.branch_index = index;
+  cfg.branch_count = sol.branches.size();
+  cfg.solve_time = sol.solve_time;
+  cfg.branch_lost = lost;
+  cfg.message = lost ? "followed branch lost at a fold; picked by the default rule" : sol.message;
+  config_pub_.publish(cfg);
+
+  fillTransforms(b, stamp);
+  tf_broadcaster_.sendTransform(transforms_);
+
+  const bool wantPath = path_pub_.getNumSubscribers() > 0;
+  const bool wantTube = marker_pub_.getNumSubscribers() > 0;
+  if (wantPath || wantTube) sampleCenterline(b, static_cast<std::size_t>(params_.samples), &samples_);
+  if (wantPath) {
+    nav_msgs::Path path;
+    toPathMsg(samples_, header, &path);
+    path_pub_.publish(path);
+  }
+  if (wantTube) {
+    buildTube(samples_, 0.5 * params_.rod.diameter, params_.tube_sides, &vertices_);
+    visualization_msgs::MarkerArray arr;
+    arr.markers.resize(1);
+    toTubeMarker(vertices_, header, "tube", 0, params_.tube_color, &arr.markers[0]);
+    marker_pub_.publish(arr);
+  }
+  publishDiagnostics(diagnostic_msgs::DiagnosticStatus::OK, "solved: " + std::string(toString(b.status)));
+}
+
+void RodNode::fillTransforms(const HelixBranch& b, const ros::Time& stamp) {
+  transforms_.resize(2);
+  geometry_msgs::TransformStamped& tip = transforms_[0];
+  tip.header.stamp = stamp;
+  tip.header.frame_id = params_.base_frame;
+  tip.child_frame_id = params_.tip_frame;
+  const geometry_msgs::Pose tp = toPoseMsg(b.tip_pose);
+  tip.transform.translation.x = tp.position.x;
+  tip.transform.translation.y = tp.position.y;
+  tip.transform.translation.z = tp.position.z;
+  tip.transform.rotation = tp.orientation;
+
+  geometry_msgs::TransformStamped& axis = transforms_[1];
+  axis.header = tip.header;
+  axis.child_frame_id = params_.axis_frame;
+  axis.transform.translation.x = b.axis_point.x();
+  axis.transform.translation.y = b.axis_point.y();
+  axis.transform.translation.z = b.axis_point.z();
+  // z along the helix axis, x towards the tip (e_rho at the tip).
+  Eigen::Matrix3d R;
+  R.col(2) = b.axis_direction;
+  R.col(0) = b.e_rho_tip;
+  R.col(1) = R.col(2).cross(R.col(0));
+  const Quat q(R);
+  axis.transform.rotation.x = q.x();
+  axis.transform.rotation.y = q.y();
+  axis.transform.rotation.z = q.z();
+  axis.transform.rotation.w = q.w();
+}
+
+void RodNode::tfTimer(const ros::TimerEvent&) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (transforms_.empty()) return;
+  const ros::Time now = ros::Time::now();
+  for (auto& t : transforms_) t.header.stamp = now;
+  tf_broadcaster_.sendTransform(transforms_);
+}
+
+void RodNode::reportError(const std::string& what) {
+  ROS_WARN_THROTTLE(1.0, "helix_rod: rejected input, keeping the last good configuration: %s", what.c_str());
+  publishDiagnostics(diagnostic_msgs::DiagnosticStatus::WARN, what);
+}
+
+void RodNode::publishDiagnostics(uint8_t level, const std::string& message) {
+  static ros::WallTime last_ok;
+  const ros::WallTime now = ros::WallTime::now();
+  if (level == diagnostic_msgs::DiagnosticStatus::OK && (now - last_ok).toSec() < 1.0) return;
+  if (level == diagnostic_msgs::DiagnosticStatus::OK) last_ok = now;
+  diagnostic_msgs::DiagnosticArray arr;
+  arr.header.stamp = ros::Time::now();
+  diagnostic_msgs::DiagnosticStatus s;
+  s.level = level;
+  s.name = ros::this_node::getName() + ": wrench input";
+  s.hardware_id = "helix_rod";
+  s.message = message;
+  arr.status.push_back(s);
+  diag_pub_.publish(arr);
+}
+
+bool RodNode::solveService(SolveRod::Request& req, SolveRod::Response& res) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std_msgs::Header header;
+  header.stamp = ros::Time::now();
+  header.frame_id = params_.base_frame;
+  auto fail = [&](const std::string& why) {
+    res.success = false;
+    res.message = why;
+    res.configuration = errorConfiguration(Status::INVALID_INPUT, why, header);
+    ROS_WARN_THROTTLE(1.0, "helix_rod: ~solve rejected: %s", why.c_str());
+    return true;  // the service call itself succeeds; success=false carries the error
+  };
+
+  core::RodParameters rp = params_.rod;
+  if (req.rod.youngs_modulus != 0.0) rp.youngs_modulus = req.rod.youngs_modulus;
+  if (req.rod.poisson_ratio != 0.0) rp.poisson_ratio = req.rod.poisson_ratio;
+  if (req.rod.diameter != 0.0) rp.diameter = req.rod.diameter;
+  if (req.rod.length != 0.0) rp.length = req.rod.length;
+  const std::string rodErr = validate(rp);
+  if (!rodErr.empty()) return fail("rod: " + rodErr);
+  const std::size_t samples = req.samples == 0 ? static_cast<std::size_t>(params_.samples) : req.samples;
+  if (samples < 2 || samples > 100000) return fail("invalid samples = " + std::to_string(req.samples) + ": valid range is 0 (node default) or [2, 100000]");
+  const Rod rod = Rod::fromParameters(rp);
+
+  Solution sol;
+  if (req.mode == SolveRod::Request::WRENCH) {
+    Vec3 f, m;
+    std::string err;
+    if (!toBaseFrame(req.wrench, &f, &m, &err)) return fail(err);
+    sol = solveWrench(rod, f, m);
+  } else if (req.mode == SolveRod::Request::AXIAL) {
+    sol = solveAxial(rod, req.axial_force, req.axial_moment, req.twist_moment);
+  } else {
+    return fail("unknown mode " + std::to_string(req.mode) + ": valid modes are 0 (WRENCH) and 1 (AXIAL)");
+  }
+  if (!sol.ok()) return fail(std::string(toString(sol.status)) + ": " + sol.message);
+
+  const int idx = selectBranch(sol, nullptr);
+  const double elapsed = seconds(t0);
+  res.branches.reserve(sol.branches.size());
+  for (std::size_t i = 0; i < sol.branches.size(); ++i) {
+    RodConfiguration c = toConfigurationMsg(sol.branches[i], header, rp.diameter);
+    c.branch_index = i;
+    c.branch_count = sol.branches.size();
+    c.solve_time = sol.solve_time;
+    c.message = sol.message;
+    res.branches.push_back(c);
+  }
+  res.configuration = res.branches[idx];
+  res.configuration.solve_time = elapsed;
+  std::vector<CenterlineSample> samp;
+  sampleCenterline(sol.branches[idx], samples, &samp);
+  toPathMsg(samp, header, &res.centerline);
+  res.success = true;
+  res.message = sol.message.empty() ? "ok" : sol.message;
+  return true;
+}
+
+}  // namespace helix_rod

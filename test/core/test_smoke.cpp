@@ -1,0 +1,17 @@
+// Placeholder-free smoke test: the paper's rod under a moderate wrench has a helix that the Cosserat ODE reproduces.
+#include <gtest/gtest.h>
+
+#include "helix_rod/cosserat.h"
+#include "helix_rod/helix.h"
+
+TEST(Smoke, PaperRodModerateWrenchMatchesIntegration) {
+  const helix_rod::Rod rod = helix_rod::Rod::fromParameters(helix_rod::RodParameters{});
+  const auto sol = helix_rod::solveWrench(rod, helix_rod::Vec3(0, 0, 0.5), helix_rod::Vec3(0.05, 0, 0.2));
+  ASSERT_TRUE(sol.ok());
+  for (const auto& b : sol.branches) {
+    const auto r = helix_rod::integrateCosserat(rod.stiffness, helix_rod::tipState(b), rod.length, 0.0, 21);
+    ASSERT_TRUE(r.ok);
+    for (std::size_t i = 0; i < r.s.size(); ++i)
+      EXPECT_LT((r.states[i].r - helix_rod::positionAt(b, r.s[i])).norm(), 1e-12 * rod.length);
+  }
+}
