@@ -221,7 +221,6 @@ void helixRoots(const Quartic& q, std::vector<std::array<double, 3>>* out) {
       continue;
     merged.push_back(s);
   }
-  const double scale = q.X + q.Z + std::fabs(q.Y);
   for (double s : merged) {
     const double w = s * (q.Y - q.Z * s);  // sign of cos(beta): cos = s (mu - s)/ft
     double c = std::sqrt(std::max(0.0, (1.0 - s) * (1.0 + s)));
@@ -246,7 +245,10 @@ void helixRoots(const Quartic& q, std::vector<std::array<double, 3>>* out) {
       hv = h2;
       if (std::fabs(d) <= kEps * std::max(1e-300, std::fabs(s))) break;
     }
-    out->push_back({s, c, std::fabs(q.dh(s, c)) / scale});
+    // |h'| relative to the size of its own terms: small only where two roots coalesce, not merely because the
+    // root is near beta = 0 or pi (near-straight branches of small-radius helices have h' ~ R).
+    const double dscale = std::fabs(q.X * s) + 2.0 * q.Z * std::fabs(s * c) + std::fabs(q.Y * c);
+    out->push_back({s, c, dscale > 0.0 ? std::fabs(q.dh(s, c)) / dscale : 0.0});
   }
 }
 
