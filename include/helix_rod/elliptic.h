@@ -1,0 +1,159 @@
+/**
+ * @file elliptic.h
+ * @brief The general (non-helical) Kirchhoff configuration from the paper's elliptic-function solution
+ *        (physics.md §6, §7, §8). ROS-free: Eigen + GSL only.
+ *
+ * Input: the paper's integral constants (a, l, m, p) of a rod with stiffnesses A, C (physics.md §6):
+ *   p = 2F/A, l = M_par/A, m = M3/A, a = |m_perp|^2/A^2 + p cos(theta)  (m_perp: moment about r(s), part
+ *   perpendicular to the zeta axis), f(g) = (a - p g)(1 - g^2) - (m - l g)^2 = (d cos(theta)/ds)^2.
+ *
+ * Frame of every output (the "elliptic frame"): the zeta axis (the force direction, the wrench's central
+ * axis) is +z. The base s = 0 is at the origin, at a turning point cos(theta(0)) = g1 of largest radius, with
+ * the axis passing through (-rho(0), 0, z): psi(0) = 0 (so the base lies on the +x side of the axis), zeta(0) = 0.
+ *
+ * Closed form (physics.md §7), roots ordered so that p (g3 - g1) > 0 (ascending for p > 0, descending for
+ * p < 0); theta oscillates between acos(g1) and acos(g2):
+ *   cos(theta) = g1 + (g2 - g1) sn^2(u, k), u = lambda s, lambda = sqrt(p (g3 - g1))/2, k^2 = (g2-g1)/(g3-g1)
+ *   zeta = g1 s + ((g2 - g1)/lambda) D(u),                D(u)   = integral_0^u sn^2
+ *   psi  = (l/2) s + (m p - l a)/(2 lambda (a - p g1)) Pi(n; u),  Pi(n; u) = integral_0^u 1/(1 - n sn^2),
+ *          n = p (g2 - g1)/(a - p g1), 0 <= n <= 1
+ *   rho  = (2/|p|) sqrt(a - p cos(theta))
+ * The Euler angles of the tangent, t = (sin(theta) cos(phi), sin(theta) sin(phi), cos(theta)), follow from
+ *   phi' = (l - m g)/(1 - g^2) = ((l - m)/(1 - g) + (l + m)/(1 + g))/2,
+ *   spin' = u3 - phi' g,  u3 = M3/C = m A/C,
+ * both integrated in the same Carlson form (Pi with n = +-(g2 - g1)/(1 -+ g1)). D and Pi use R_D and R_J with
+ * the argument reduced to a half period [-K, K] of sn^2 (so any length works), K = R_F(0, 1 - k^2, 1), and
+ * 1 - k^2 = (g3 - g2)/(g3 - g1) taken from the roots (no cancellation as k -> 1).
+ *
+ * Orientation of a sample: the material frame R = Rz(phi) Ry(theta) Rz(spin) (it twists at the rate u3, as a
+ * Cosserat rod's directors do). The quaternion's axes are x = d3 = tangent, y = d1 = R e_x, z = d2 = R e_y.
+ * At the base spin = 0, so there y = d(tangent)/d(theta) (in the plane of the tangent and the axis, y.z <= 0)
+ * and z = (e_z x t)/|e_z x t| (horizontal). phi(0) = +pi/2 if psi'(0) > 0 else -pi/2 (the base tangent is
+ * along +-e_psi, since rho'(0) = 0).
+ *
+ * The load: n(s) = F e_z with F = p A/2; the moment about r(s) is m(s) = M_par e_z + F rho(s) e_psi(s)
+ * (M_par = l A), which satisfies m' + t x n = 0 and m . t = M3 = m A. The tip wrench (tip_force, tip_torque)
+ * is (n(L), m(L)) in the elliptic frame: a Cosserat integration (cosserat.h) from (r(L), D(L) = [y z x],
+ * tip_force, tip_torque) reproduces the curve.
+ *
+ * Degenerate cases:
+ *  - helix: when the maximum of f in (-1, 1) is within its rounding noise of 0, the constants are a helix
+ *    (double root g1 = g2 = g0, k = 0): the critical point g0 of f is well conditioned while a split of the
+ *    double root is not (only to sqrt(eps)), so the helix is returned (is_helix = true).
+ *  - k = 1 exactly (g2 = g3, homoclinic): infinite period (period = +inf); evaluated without reduction.
+ *  - rho(L) -> 0 at g2 (n = 1): the curve meets the axis and psi jumps by pi there; psi is ill-conditioned
+ *    near it by geometry, the Cartesian position is not.
+ *  - invalid constants (NaN/Inf, p == 0, f < 0 everywhere in (-1, 1), invalid stiffness or length): ok = false
+ *    with a message; all numbers stay finite (zeros).
+ */
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "helix_rod/helix.h"
+#include "helix_rod/material.h"
+
+namespace helix_rod {
+
+/// The paper's integral constants (physics.md §6): a [1/m^2], l [1/m], m [1/m], p [1/m^2].
+struct EllipticConstants {
+  double a = 0.0;
+  double l = 0.0;
+  double m = 0.0;
+  double p = 0.0;
+};
+
+/// f(g) = (a - p g)(1 - g^2) - (m - l g)^2 [1/m^2], evaluated in the structured form.
+double ellipticF(const EllipticConstants& c, double g);
+
+/**
+ * @brief Everything precomputed from (A, C, a, l, m, p) for cheap evaluation at any s (see evaluateAt).
+ * Fields are 0 (never NaN) when ok is false.
+ */
+struct EllipticCurve {
+  bool ok = false;
+  std::string message;        ///< empty when ok, else why not
+  Stiffness stiffness;
+  EllipticConstants constants;
+  std::array<double, 3> roots{{0.0, 0.0, 0.0}};  ///< roots of f, ascending
+  double g1 = 0.0, g2 = 0.0, g3 = 0.0;           ///< the same roots in physics.md §7 order (p (g3 - g1) > 0)
+  bool is_helix = false;   ///< double root g1 = g2 (k = 0)
+  double k2 = 0.0;         ///< k^2 = (g2 - g1)/(g3 - g1)
+  double kp2 = 1.0;        ///< 1 - k^2 = (g3 - g2)/(g3 - g1), from the roots
+  double lambda = 0.0;     ///< sqrt(p (g3 - g1))/2 [1/m]
+  double K = 0.0;          ///< complete elliptic integral K(k) (+inf when k = 1)
+  double period = 0.0;     ///< arc length of one theta oscillation, 2K/lambda [m] (+inf when k = 1)
+  double rho_max = 0.0;    ///< rho at g1 (the base) [m]
+  double rho_min = 0.0;    ///< rho at g2 [m]
+  double force = 0.0;         ///< F = p A/2, signed along +z [N]
+  double axial_moment = 0.0;  ///< M_par = l A [N m]
+  double twist_moment = 0.0;  ///< M3 = m A [N m]
+  double twist_rate = 0.0;    ///< u3 = M3/C [rad/m]
+  // Internal: characteristics and complete integrals over one half period.
+  double n_psi = 0.0, n_plus = 0.0, n_minus = 0.0;      ///< Pi parameters for psi, 1/(1-g), 1/(1+g)
+  double c_psi = 0.0;                                   ///< (m p - l a)/(2 (a - p g1))
+  double d_half = 0.0, pi_psi_half = 0.0, pi_plus_half = 0.0, pi_minus_half = 0.0;  ///< integrals over [0, K]
+  double om1 = 0.0, op1 = 0.0, om2 = 0.0, op2 = 0.0;   ///< 1 - g1, 1 + g1, 1 - g2, 1 + g2 (stable forms)
+  double dg = 0.0;                                     ///< g2 - g1 (0 for a helix)
+  double apg1 = 0.0, apg2 = 0.0;                       ///< a - p g1, a - p g2 (>= 0) [1/m^2]
+  double phi0 = 0.0;       ///< phi(0) (+-pi/2)
+  bool axis_crossing = false;  ///< n_psi = 1: the curve meets the axis at g2
+};
+
+/// The closed form at one arc length s (elliptic frame, see the file comment).
+struct EllipticPoint {
+  double s = 0.0;
+  Vec3 position = Vec3::Zero();   ///< r(s) - r(0) [m]
+  Quat orientation = Quat::Identity();  ///< x = tangent, y = d1, z = d2 (material frame)
+  Vec3 tangent = Vec3::UnitZ();
+  double cos_theta = 1.0, sin_theta = 0.0, theta = 0.0;  ///< tangent-axis angle [rad]
+  double dcos_theta = 0.0;  ///< d cos(theta)/ds [1/m]
+  double rho = 0.0, psi = 0.0, zeta = 0.0;  ///< cylindrical coordinates about the axis [m, rad, m]
+  double phi = 0.0;   ///< azimuth of the tangent [rad]
+  double spin = 0.0;  ///< third Euler angle [rad]
+  Vec3 moment = Vec3::Zero();  ///< m(s) about r(s) [N m]; the force is F e_z everywhere
+};
+
+/// Precomputes the curve of constants @p c for a rod with stiffnesses @p k.
+EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c);
+
+/// The closed form at arc length @p s (any real s; s = 0 is the base). @p curve must be ok.
+EllipticPoint evaluateAt(const EllipticCurve& curve, double s);
+
+/// A sampled configuration of length L.
+struct EllipticConfiguration {
+  bool ok = false;
+  std::string message;
+  EllipticCurve curve;  ///< for evaluateAt at further s
+  std::array<double, 3> roots{{0.0, 0.0, 0.0}};  ///< ascending (copy of curve.roots)
+  double k2 = 0.0, lambda = 0.0, period = 0.0;    ///< copies of curve.k2, curve.lambda, curve.period
+  double length = 0.0;  ///< L [m]
+  // Samples uniform in arc length, s_i = L i/(n - 1).
+  std::vector<double> s;
+  std::vector<Vec3> position;
+  std::vector<Quat> orientation;
+  std::vector<double> theta, rho, psi, zeta;
+  Vec3 axis_point = Vec3::Zero();  ///< a point of the zeta axis: (-rho(0), 0, 0)
+  Vec3 tip_force = Vec3::Zero();   ///< n(L) = F e_z [N]
+  Vec3 tip_torque = Vec3::Zero();  ///< m(L) about r(L) [N m]
+  /// Consistency of the closed form over the samples (dimensionless, ~1e-15 when all is well): the max of
+  /// |(dg/ds)^2 - f(g)| / (|f| scale) and |tangent from phi - tangent from (rho', rho psi', zeta')|.
+  double residual = 0.0;
+};
+
+/**
+ * @brief The configuration of constants @p c for a rod (stiffness @p k, length @p L > 0) sampled at
+ * @p samples >= 2 points uniform in arc length (fewer are raised to 2).
+ */
+EllipticConfiguration solveConstants(const Stiffness& k, double L, const EllipticConstants& c, std::size_t samples);
+
+/// The paper's constants of a helix branch (its a, l, m, p fields).
+inline EllipticConstants constantsOf(const HelixBranch& b) { return EllipticConstants{b.a, b.l, b.m, b.p}; }
+
+}  // namespace helix_rod
