@@ -13,3 +13,13 @@ tf_rate: 10.0            # [Hz] periodic re-broadcast of rod_tip and rod_axis
 branch_jump: 0.5         # [rad] beta jump above which the followed branch counts as lost (fold)
 follow_branch: true      # continuation from the previous branch
 tube_color: [1.0, 0.45, 0.0, 1.0]
+adaptive_sampling: true  # sample count from chord_tolerance, within [min_samples, max_samples]; false: `samples`
+chord_tolerance: 0.01    # largest chord deviation from the arc, as a fraction of the diameter
+min_samples: 8
+max_samples: 5000
+max_tube_vertices: 300000  # tube vertex budget (3 per triangle); sides, then rings, are reduced to fit
+publish_tube: true
+publish_centerline: true
+publish_tf: true
+publish_labels: true
+change_tolerance: 0.0    # [m] a new load that moves the shape less than this republishes nothing (0: off)

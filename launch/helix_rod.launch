@@ -15,6 +15,14 @@
   <arg name="axis_frame" default=""/>
   <arg name="samples" default="" doc="centerline samples, [2, 100000]"/>
   <arg name="tube_sides" default="" doc="[3, 256]"/>
+  <arg name="adaptive_sampling" default="" doc="true|false: sample count from chord_tolerance"/>
+  <arg name="chord_tolerance" default="" doc="fraction of the diameter, (0, 100]"/>
+  <arg name="max_tube_vertices" default="" doc="[18, 1e7]"/>
+  <arg name="publish_tube" default="" doc="true|false"/>
+  <arg name="publish_centerline" default="" doc="true|false"/>
+  <arg name="publish_tf" default="" doc="true|false"/>
+  <arg name="publish_labels" default="" doc="true|false"/>
+  <arg name="change_tolerance" default="" doc="[m], 0: off"/>
   <arg name="initial_force" default="" doc="optional initial load [N], e.g. '[0, 0, 10]'"/>
   <arg name="initial_torque" default="" doc="optional initial torque about the tip [N m], e.g. '[1, 0, 0]'"/>
 
@@ -30,6 +38,14 @@
     <param if="$(eval axis_frame != '')" name="axis_frame" value="$(arg axis_frame)" type="str"/>
     <param if="$(eval samples != '')" name="samples" value="$(arg samples)" type="int"/>
     <param if="$(eval tube_sides != '')" name="tube_sides" value="$(arg tube_sides)" type="int"/>
+    <param if="$(eval adaptive_sampling != '')" name="adaptive_sampling" value="$(arg adaptive_sampling)" type="bool"/>
+    <param if="$(eval chord_tolerance != '')" name="chord_tolerance" value="$(arg chord_tolerance)" type="double"/>
+    <param if="$(eval max_tube_vertices != '')" name="max_tube_vertices" value="$(arg max_tube_vertices)" type="int"/>
+    <param if="$(eval publish_tube != '')" name="publish_tube" value="$(arg publish_tube)" type="bool"/>
+    <param if="$(eval publish_centerline != '')" name="publish_centerline" value="$(arg publish_centerline)" type="bool"/>
+    <param if="$(eval publish_tf != '')" name="publish_tf" value="$(arg publish_tf)" type="bool"/>
+    <param if="$(eval publish_labels != '')" name="publish_labels" value="$(arg publish_labels)" type="bool"/>
+    <param if="$(eval change_tolerance != '')" name="change_tolerance" value="$(arg change_tolerance)" type="double"/>
     <rosparam if="$(eval initial_force != '')" param="initial_force" subst_value="true">$(arg initial_force)</rosparam>
     <rosparam if="$(eval initial_torque != '')" param="initial_torque" subst_value="true">$(arg initial_torque)</rosparam>
   </node>

@@ -6,6 +6,7 @@
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -87,6 +88,16 @@ bool readParameters(const ros::NodeHandle& nh, NodeParameters* p) {
   ok &= readParam(nh, "tube_color", &p->tube_color);
   ok &= readParam(nh, "initial_force", &p->initial_force);
   ok &= readParam(nh, "initial_torque", &p->initial_torque);
+  ok &= readParam(nh, "adaptive_sampling", &p->adaptive_sampling);
+  ok &= readParam(nh, "chord_tolerance", &p->chord_tolerance);
+  ok &= readParam(nh, "min_samples", &p->min_samples);
+  ok &= readParam(nh, "max_samples", &p->max_samples);
+  ok &= readParam(nh, "max_tube_vertices", &p->max_tube_vertices);
+  ok &= readParam(nh, "publish_tube", &p->publish_tube);
+  ok &= readParam(nh, "publish_centerline", &p->publish_centerline);
+  ok &= readParam(nh, "publish_tf", &p->publish_tf);
+  ok &= readParam(nh, "publish_labels", &p->publish_labels);
+  ok &= readParam(nh, "change_tolerance", &p->change_tolerance);
   if (!ok) return false;
 
   const std::string rodErr = validate(p->rod);
@@ -107,6 +118,15 @@ bool readParameters(const ros::NodeHandle& nh, NodeParameters* p) {
   if (!(p->tf_rate >= 0.0 && p->tf_rate <= 1000.0)) return rangeError("tf_rate", p->tf_rate, "[0, 1000] Hz");
   if (!(p->branch_jump > 0.0 && p->branch_jump <= kPi))
     return rangeError("branch_jump", p->branch_jump, "(0, pi] rad");
+  if (!(p->chord_tolerance > 0.0 && p->chord_tolerance <= 100.0))
+    return rangeError("chord_tolerance", p->chord_tolerance, "(0, 100] diameters");
+  if (p->min_samples < 2 || p->min_samples > 100000) return rangeError("min_samples", p->min_samples, "[2, 100000]");
+  if (p->max_samples < p->min_samples || p->max_samples > 100000)
+    return rangeError("max_samples", p->max_samples, "[min_samples, 100000]");
+  if (p->max_tube_vertices < 18 || p->max_tube_vertices > 10000000)
+    return rangeError("max_tube_vertices", p->max_tube_vertices, "[18, 10000000]");
+  if (!(p->change_tolerance >= 0.0 && std::isfinite(p->change_tolerance)))
+    return rangeError("change_tolerance", p->change_tolerance, "[0, inf) m");
   if (p->tube_color.size() != 4) {
     ROS_ERROR("helix_rod: invalid parameter ~tube_color: 4 values [r, g, b, a] in [0, 1]");
     return false;
@@ -132,13 +152,18 @@ bool readParameters(const ros::NodeHandle& nh, NodeParameters* p) {
 RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
     : pnh_(pnh), params_(params), rod_(Rod::fromParameters(params.rod)), tf_listener_(tf_buffer_) {
   config_pub_ = pnh_.advertise<RodConfiguration>("configuration", 1, true);
-  path_pub_ = pnh_.advertise<nav_msgs::Path>("centerline", 1, true);
-  marker_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("markers", 1, true);
+  // Latched, built lazily: nothing is built while nobody listens; a subscriber that connects later gets the
+  // current shape built for it (onConnect).
+  const ros::SubscriberStatusCallback cb = [this](const ros::SingleSubscriberPublisher& p) { onConnect(p); };
+  if (params_.publish_centerline)
+    path_pub_ = pnh_.advertise<nav_msgs::Path>("centerline", 1, cb, ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
+  if (params_.publish_tube || params_.publish_labels)
+    marker_pub_ = pnh_.advertise<visualization_msgs::MarkerArray>("markers", 1, cb, ros::SubscriberStatusCallback(), ros::VoidConstPtr(), true);
   diag_pub_ = pnh_.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
   // Latest wins: a queue of one, so a flood of wrenches never builds a backlog.
   wrench_sub_ = pnh_.subscribe("wrench", 1, &RodNode::wrenchCallback, this, ros::TransportHints().tcpNoDelay());
   solve_srv_ = pnh_.advertiseService("solve", &RodNode::solveService, this);
-  if (params_.tf_rate > 0.0) tf_timer_ = pnh_.createTimer(ros::Duration(1.0 / params_.tf_rate), &RodNode::tfTimer, this);
+  if (params_.tf_rate > 0.0 && params_.publish_tf) tf_timer_ = pnh_.createTimer(ros::Duration(1.0 / params_.tf_rate), &RodNode::tfTimer, this);
 
   ROS_INFO("helix_rod: E = %g Pa, nu = %g, d = %g m, L = %g m (A = %g N m^2, C = %g N m^2); frames %s -> %s, %s",
            params_.rod.youngs_modulus, params_.rod.poisson_ratio, params_.rod.diameter, params_.rod.length,
@@ -205,25 +230,26 @@ bool RodNode::applyWrench(const Vec3& force, const Vec3& torque, const ros::Time
     idx = selectBranch(sol, nullptr);
   }
   const HelixBranch& b = sol.branches[idx];
+  if (!lost && have_branch_ && params_.change_tolerance > 0.0 && shapeChange(b, last_branch_) <= params_.change_tolerance)
+    return true;  // below the change tolerance: republish nothing
   if (lost)
     ROS_WARN("helix_rod: the followed branch (beta = %.4f rad) disappeared (fold); switched to branch %d of %zu "
              "(beta = %.4f rad) by the default rule",
              last_branch_.beta, idx, sol.branches.size(), b.beta);
   const ros::Time st = stamp.isZero() ? ros::Time::now() : stamp;
-  publishSolution(b, sol, idx, st, lost);
   last_branch_ = b;
   have_branch_ = true;
+  publishSolution(b, sol, idx, st, lost);
   (void)t0;
   return true;
 }
 
 void RodNode::publishSolution(const HelixBranch& b, const Solution& sol, int index, const ros::Time& stamp,
                               bool lost) {
-  std_msgs::Header header;
-  header.stamp = stamp;
-  header.frame_id = params_.base_frame;
+  header_.stamp = stamp;
+  header_.frame_id = params_.base_frame;
 
-  RodConfiguration cfg = toConfigurationMsg(b, header, params_.rod.diameter);
+  RodConfiguration cfg = toConfigurationMsg(b, header_, params_.rod.diameter);
   cfg.branch_index = index;
   cfg.branch_count = sol.branches.size();
   cfg.solve_time = sol.solve_time;
@@ -231,25 +257,111 @@ void RodNode::publishSolution(const HelixBranch& b, const Solution& sol, int ind
   cfg.message = lost ? "followed branch lost at a fold; picked by the default rule" : sol.message;
   config_pub_.publish(cfg);
 
-  fillTransforms(b, stamp);
-  tf_broadcaster_.sendTransform(transforms_);
-
-  const bool wantPath = path_pub_.getNumSubscribers() > 0;
-  const bool wantTube = marker_pub_.getNumSubscribers() > 0;
-  if (wantPath || wantTube) sampleCenterline(b, static_cast<std::size_t>(params_.samples), &samples_);
-  if (wantPath) {
-    nav_msgs::Path path;
-    toPathMsg(samples_, header, &path);
-    path_pub_.publish(path);
+  if (params_.publish_tf) {
+    fillTransforms(b, stamp);
+    tf_broadcaster_.sendTransform(transforms_);
   }
-  if (wantTube) {
-    buildTube(samples_, 0.5 * params_.rod.diameter, params_.tube_sides, &vertices_);
-    visualization_msgs::MarkerArray arr;
-    arr.markers.resize(1);
-    toTubeMarker(vertices_, header, "tube", 0, params_.tube_color, &arr.markers[0]);
-    marker_pub_.publish(arr);
-  }
+  path_stale_ = markers_stale_ = true;
+  if (path_pub_ && path_pub_.getNumSubscribers() > 0) publishPath();
+  if (marker_pub_ && marker_pub_.getNumSubscribers() > 0) publishMarkers();
   publishDiagnostics(diagnostic_msgs::DiagnosticStatus::OK, "solved: " + std::string(toString(b.status)));
+}
+
+SceneOptions RodNode::sceneOptions() const {
+  SceneOptions o;
+  o.adaptive = params_.adaptive_sampling;
+  o.fixed_samples = static_cast<std::size_t>(params_.samples);
+  o.chord_tolerance = params_.chord_tolerance * params_.rod.diameter;
+  o.min_samples = static_cast<std::size_t>(params_.min_samples);
+  o.max_samples = static_cast<std::size_t>(params_.max_samples);
+  o.tube_sides = params_.tube_sides;
+  o.max_vertices = static_cast<std::size_t>(params_.max_tube_vertices);
+  return o;
+}
+
+void RodNode::publishPath() {
+  SceneOptions o = sceneOptions();
+  // The path itself is cheap: it follows the chord tolerance but never collapses to the cylinder's 2 samples.
+  const ScenePlan plan = planScene(last_branch_, o);
+  const std::size_t n = plan.cylinder ? std::max<std::size_t>(o.min_samples, 2) : plan.samples;
+  sampleCenterline(last_branch_, params_.adaptive_sampling ? n : o.fixed_samples, &samples_);
+  nav_msgs::Path path;
+  toPathMsg(samples_, header_, &path);
+  path_pub_.publish(path);
+  path_stale_ = false;
+}
+
+void RodNode::publishMarkers() {
+  const ScenePlan plan = planScene(last_branch_, sceneOptions());
+  if (!plan.warning.empty() && plan.warning != last_warning_)
+    ROS_WARN("helix_rod: simplified the drawing: %s", plan.warning.c_str());
+  last_warning_ = plan.warning;
+  visualization_msgs::MarkerArray arr;
+  // DELETEALL first: the set of markers may shrink (tube <-> cylinder, labels off).
+  visualization_msgs::Marker clear;
+  clear.header = header_;
+  clear.action = 3;  // visualization_msgs::Marker::DELETEALL
+  arr.markers.push_back(clear);
+  if (params_.publish_tube) {
+    visualization_msgs::Marker m;
+    if (plan.cylinder) {
+      const Vec3 tip = last_branch_.tip_pose.position;
+      const double len = tip.norm();
+      m.header = header_;
+      m.ns = "tube";
+      m.id = 0;
+      m.type = visualization_msgs::Marker::CYLINDER;
+      m.action = visualization_msgs::Marker::ADD;
+      const Quat q = Quat::FromTwoVectors(Vec3::UnitZ(), len > 0.0 ? Vec3(tip / len) : Vec3::UnitZ());
+      m.pose = toPoseMsg(Pose{0.5 * tip, q});
+      m.scale.x = m.scale.y = params_.rod.diameter;  // CYLINDER scale.x/y are the diameter
+      m.scale.z = len;
+      m.color.r = params_.tube_color[0];
+      m.color.g = params_.tube_color[1];
+      m.color.b = params_.tube_color[2];
+      m.color.a = params_.tube_color[3];
+    } else {
+      sampleCenterline(last_branch_, plan.samples, &samples_);
+      buildTube(samples_, 0.5 * params_.rod.diameter, plan.sides, &vertices_);
+      toTubeMarker(vertices_, header_, "tube", 0, params_.tube_color, &m);
+    }
+    arr.markers.push_back(std::move(m));
+  }
+  if (params_.publish_labels) {
+    visualization_msgs::Marker t;
+    t.header = header_;
+    t.ns = "label";
+    t.id = 0;
+    t.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+    t.action = visualization_msgs::Marker::ADD;
+    t.pose.position.x = last_branch_.tip_pose.position.x();
+    t.pose.position.y = last_branch_.tip_pose.position.y();
+    t.pose.position.z = last_branch_.tip_pose.position.z() + 1.5 * params_.rod.diameter;
+    t.pose.orientation.w = 1.0;
+    t.scale.z = std::max(0.5 * params_.rod.diameter, 0.05 * params_.rod.length);
+    t.color.r = t.color.g = t.color.b = t.color.a = 1.0;
+    std::ostringstream os;
+    os.precision(3);
+    os << "F = " << last_branch_.axial_force << " N, R = " << last_branch_.radius << " m, turns = " << last_branch_.turns
+       << (last_branch_.tension ? ", tension" : ", compression");
+    t.text = os.str();
+    arr.markers.push_back(std::move(t));
+  }
+  marker_pub_.publish(arr);
+  markers_stale_ = false;
+}
+
+void RodNode::onConnect(const ros::SingleSubscriberPublisher& pub) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!have_branch_) return;
+  if (pub.getTopic() == path_pub_.getTopic() && path_stale_) publishPath();
+  if (marker_pub_ && pub.getTopic() == marker_pub_.getTopic() && markers_stale_) publishMarkers();
+}
+
+double RodNode::shapeChange(const HelixBranch& a, const HelixBranch& b) {
+  const Vec3 ta = a.tip_pose.orientation * Vec3::UnitX(), tb = b.tip_pose.orientation * Vec3::UnitX();
+  return std::max({(a.tip_pose.position - b.tip_pose.position).norm(), std::fabs(a.radius - b.radius),
+                   a.length * (ta - tb).norm(), (a.axis_point - b.axis_point).norm()});
 }
 
 void RodNode::fillTransforms(const HelixBranch& b, const ros::Time& stamp) {
@@ -296,10 +408,9 @@ void RodNode::reportError(const std::string& what) {
 }
 
 void RodNode::publishDiagnostics(uint8_t level, const std::string& message) {
-  static ros::WallTime last_ok;
   const ros::WallTime now = ros::WallTime::now();
-  if (level == diagnostic_msgs::DiagnosticStatus::OK && (now - last_ok).toSec() < 1.0) return;
-  if (level == diagnostic_msgs::DiagnosticStatus::OK) last_ok = now;
+  if (level == diagnostic_msgs::DiagnosticStatus::OK && (now - last_ok_diag_).toSec() < 1.0) return;
+  if (level == diagnostic_msgs::DiagnosticStatus::OK) last_ok_diag_ = now;
   diagnostic_msgs::DiagnosticArray arr;
   arr.header.stamp = ros::Time::now();
   diagnostic_msgs::DiagnosticStatus s;
@@ -331,8 +442,8 @@ bool RodNode::solveService(SolveRod::Request& req, SolveRod::Response& res) {
   if (req.rod.length != 0.0) rp.length = req.rod.length;
   const std::string rodErr = validate(rp);
   if (!rodErr.empty()) return fail("rod: " + rodErr);
-  const std::size_t samples = req.samples == 0 ? static_cast<std::size_t>(params_.samples) : req.samples;
-  if (samples < 2 || samples > 100000) return fail("invalid samples = " + std::to_string(req.samples) + ": valid range is 0 (node default) or [2, 100000]");
+  if (req.samples == 1 || req.samples > 100000)
+    return fail("invalid samples = " + std::to_string(req.samples) + ": valid range is 0 (node default) or [2, 100000]");
   const Rod rod = Rod::fromParameters(rp);
 
   Solution sol;
@@ -361,6 +472,13 @@ bool RodNode::solveService(SolveRod::Request& req, SolveRod::Response& res) {
   }
   res.configuration = res.branches[idx];
   res.configuration.solve_time = elapsed;
+  std::size_t samples = req.samples;
+  if (samples == 0) {
+    SceneOptions o = sceneOptions();
+    o.chord_tolerance = params_.chord_tolerance * rp.diameter;
+    const ScenePlan plan = planScene(sol.branches[idx], o);
+    samples = !params_.adaptive_sampling ? o.fixed_samples : (plan.cylinder ? o.min_samples : plan.samples);
+  }
   std::vector<CenterlineSample> samp;
   sampleCenterline(sol.branches[idx], samples, &samp);
   toPathMsg(samp, header, &res.centerline);

@@ -9,6 +9,7 @@
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -124,6 +125,12 @@ class NodeTest : public ::testing::Test {
   ros::ServiceClient client_;
 };
 
+const visualization_msgs::Marker* findMarker(const visualization_msgs::MarkerArray& arr, const std::string& ns) {
+  for (const auto& m : arr.markers)
+    if (m.ns == ns && m.action == visualization_msgs::Marker::ADD) return &m;
+  return nullptr;
+}
+
 TEST_F(NodeTest, WrenchGivesPathTubeConfigurationAndTf) {
   publishGood(0.5, 0.05, 0.2);
   std::lock_guard<std::mutex> l(inbox.mu);
@@ -132,24 +139,44 @@ TEST_F(NodeTest, WrenchGivesPathTubeConfigurationAndTf) {
   EXPECT_GT(inbox.config.radius, 0.0);
   EXPECT_GE(inbox.config.branch_count, 2u);
   EXPECT_LE(inbox.config.residual, 1e-10);
-  EXPECT_EQ(inbox.path.poses.size(), 100u);  // the default sample count
+  // The sample count: fixed (~expect_fixed_samples) or what the chord tolerance needs (default parameters:
+  // tolerance 0.01 d, 8..5000 samples, 16 sides).
+  ros::NodeHandle pnh("~");
+  int fixed = 0;
+  pnh.param("expect_fixed_samples", fixed, 0);
+  std::size_t expected = 0;
+  if (fixed > 0) {
+    expected = fixed;
+  } else {
+    // Independent estimate: the sagitta kappa h^2 / 8 of each of the n - 1 chords must stay within 0.01 d.
+    const double h = std::sqrt(8.0 * 0.01 * 0.005 / inbox.config.curvature);
+    expected = std::max<std::size_t>(8, static_cast<std::size_t>(std::ceil(0.04 / h)) + 1);
+  }
+  EXPECT_EQ(inbox.path.poses.size(), expected);
   EXPECT_EQ(inbox.path.header.frame_id, "rod_base");
   // The path starts at the base (origin) and ends at the tip pose.
   EXPECT_NEAR(vec(inbox.path.poses.front().pose.position).norm(), 0.0, 1e-15);
   EXPECT_NEAR((vec(inbox.path.poses.back().pose.position) - vec(inbox.config.tip_pose.position)).norm(), 0.0, 1e-12);
-  ASSERT_EQ(inbox.marker.markers.size(), 1u);
-  const auto& m = inbox.marker.markers[0];
-  EXPECT_EQ(m.type, visualization_msgs::Marker::TRIANGLE_LIST);
-  EXPECT_EQ(m.points.size(), 99u * 16u * 6u);  // (samples - 1) * tube_sides * 6
-  // Every tube vertex is one rod radius (d / 2 = 2.5 mm) from the centerline.
+  const visualization_msgs::Marker* m = findMarker(inbox.marker, "tube");
+  ASSERT_NE(m, nullptr);
+  EXPECT_EQ(m->type, visualization_msgs::Marker::TRIANGLE_LIST);
+  EXPECT_EQ(m->points.size(), (expected - 1) * 16u * 6u);  // (samples - 1) * tube_sides * 6
+  // Every tube vertex is one rod radius (d / 2 = 2.5 mm) from the centerline (sampled finely here).
+  helix_rod::SolveRod srv;
   double worst = 0.0;
-  for (std::size_t i = 0; i < m.points.size(); i += 97) {
-    const helix_rod::Vec3 p = vec(m.points[i]);
+  for (std::size_t i = 0; i < m->points.size(); i += 7) {
+    const helix_rod::Vec3 p = vec(m->points[i]);
     double best = std::numeric_limits<double>::infinity();
-    for (const auto& ps : inbox.path.poses) best = std::min(best, (p - vec(ps.pose.position)).norm());
+    for (std::size_t j = 0; j + 1 < inbox.path.poses.size(); ++j) {
+      // distance to the chord j..j+1
+      const helix_rod::Vec3 a = vec(inbox.path.poses[j].pose.position), b = vec(inbox.path.poses[j + 1].pose.position);
+      const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (p - (a + t * (b - a))).norm());
+    }
     worst = std::max(worst, std::fabs(best - 0.0025));
   }
-  EXPECT_LT(worst, 2e-4);
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_NE(findMarker(inbox.marker, "label"), nullptr);
 }
 
 TEST_F(NodeTest, TfFramesAppearAndMatchTheTip) {

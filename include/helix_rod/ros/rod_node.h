@@ -11,6 +11,7 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
+#include <std_msgs/Header.h>
 
 #include <memory>
 #include <mutex>
@@ -21,6 +22,7 @@
 #include "helix_rod/SolveRod.h"
 #include "helix_rod/centerline.h"
 #include "helix_rod/helix.h"
+#include "helix_rod/scene.h"
 
 namespace helix_rod {
 
@@ -37,6 +39,16 @@ struct NodeParameters {
   double branch_jump = 0.5;          ///< [rad] |beta - beta_prev| above which the followed branch counts as lost
   bool follow_branch = true;         ///< continuation: pick the branch nearest to the previous one
   std::vector<double> tube_color{1.0, 0.45, 0.0, 1.0};
+  bool adaptive_sampling = true;     ///< sample count from chord_tolerance (else `samples`)
+  double chord_tolerance = 0.01;     ///< largest chord deviation, as a fraction of the diameter, (0, 100]
+  int min_samples = 8;               ///< adaptive bounds, [2, max_samples]
+  int max_samples = 5000;            ///< [min_samples, 100000]
+  int max_tube_vertices = 300000;    ///< tube vertex budget, [18, 10000000]
+  bool publish_tube = true;          ///< ~markers tube (or cylinder)
+  bool publish_centerline = true;    ///< ~centerline path
+  bool publish_tf = true;            ///< tip and axis frames
+  bool publish_labels = true;        ///< a text marker with radius, turns, force at the tip
+  double change_tolerance = 0.0;     ///< [m] republish only if the shape moved more (0: always)
   std::vector<double> initial_force;   ///< optional [N] (3 values): solved at start-up
   std::vector<double> initial_torque;  ///< optional [N m] (3 values)
 };
@@ -58,6 +70,11 @@ class RodNode {
 
   bool toBaseFrame(const geometry_msgs::WrenchStamped& w, Vec3* force, Vec3* torque, std::string* error);
   void publishSolution(const HelixBranch& b, const Solution& sol, int index, const ros::Time& stamp, bool lost);
+  void publishPath();     // builds ~centerline from last_branch_ (mutex held)
+  void publishMarkers();  // builds ~markers from last_branch_ (mutex held)
+  void onConnect(const ros::SingleSubscriberPublisher& pub);
+  SceneOptions sceneOptions() const;
+  static double shapeChange(const HelixBranch& a, const HelixBranch& b);
   void reportError(const std::string& what);
   void publishDiagnostics(uint8_t level, const std::string& message);
   void fillTransforms(const HelixBranch& b, const ros::Time& stamp);
@@ -80,6 +97,10 @@ class RodNode {
   std::vector<CenterlineSample> samples_;  // reused buffers
   std::vector<Vec3> vertices_;
   std::size_t marker_count_ = 0;
+  bool path_stale_ = false, markers_stale_ = false;  // last_branch_ not yet drawn on that topic
+  std_msgs::Header header_;                          // of last_branch_
+  ros::WallTime last_ok_diag_;
+  std::string last_warning_;
 };
 
 }  // namespace helix_rod
