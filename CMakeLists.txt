@@ -14,7 +14,7 @@ find_package(catkin REQUIRED COMPONENTS
 find_package(Eigen3 REQUIRED)
 find_package(GSL REQUIRED)
 
-add_message_files(FILES RodParameters.msg RodConfiguration.msg)
+add_message_files(FILES RodParameters.msg RodConfiguration.msg AxialLoad.msg)
 add_service_files(FILES SolveRod.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
 
@@ -69,4 +69,6 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_node helix_rod_ros ${catkin_LIBRARIES})
   add_dependencies(test_node ${PROJECT_NAME}_generate_messages_cpp)
   add_rostest(test/node/test_fixed_samples.test DEPENDENCIES test_node)
+  add_rostest(test/node/test_ramp.test DEPENDENCIES test_node)
+  add_rostest(test/node/test_ramp_fold.test DEPENDENCIES test_node)
 endif()

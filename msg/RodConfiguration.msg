@@ -7,7 +7,7 @@ uint8 STRAIGHT=1        # torque parallel to force: straight twisted rod
 uint8 NO_EQUILIBRIUM=2  # the load admits no equilibrium of the requested kind
 uint8 INVALID_INPUT=3   # NaN/Inf, zero load, invalid rod or frame: see message
 uint8 PURE_COUPLE=4     # zero force: pure couple, straight rod along the torque
-uint8 GENERAL=5         # non-helical elliptic configuration
+uint8 GENERAL=5         # configuration from the constants (a, l, m, p), elliptic solution (CONSTANTS requests)
 uint8 status
 string message
 
@@ -54,3 +54,11 @@ bool branch_lost        # the branch followed so far disappeared (fold); another
 float64 length          # L [m]
 float64 diameter        # d [m]
 float64 bending_strain  # kappa d / 2; beyond ~0.01-0.05 the linear-elastic Kirchhoff model leaves its range
+uint32 iterations       # iterations of the method (0 for the closed form)
+bool self_contact       # parts of the rod more than a half turn apart come closer than its diameter
+float64 contact_distance  # smallest such centre-line distance [m]; 0 when the rod has no two such parts
+# GENERAL only (0 otherwise): the elliptic solution's modulus and period, the range of the distance to the axis.
+float64 k2              # k^2 = (g2 - g1)/(g3 - g1)
+float64 period          # arc length of one oscillation of theta [m] (0 when infinite, k = 1)
+float64 rho_min         # [m]
+float64 rho_max         # [m]

@@ -1,5 +1,8 @@
 #include "helix_rod/ros/conversions.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace helix_rod {
 
 geometry_msgs::Pose toPoseMsg(const Pose& p) {
@@ -53,6 +56,55 @@ RodConfiguration toConfigurationMsg(const HelixBranch& b, const std_msgs::Header
   c.length = b.length;
   c.diameter = diameter;
   c.bending_strain = 0.5 * b.curvature * diameter;
+  const SelfContact sc = helixSelfContact(b, diameter);
+  c.self_contact = sc.contact;
+  c.contact_distance = sc.distance;
+  c.method = "direct";
+  return c;
+}
+
+RodConfiguration toConfigurationMsg(const EllipticConfiguration& cf, const std_msgs::Header& header,
+                                    double diameter, const SelfContact& contact) {
+  RodConfiguration c;
+  c.header = header;
+  c.status = static_cast<uint8_t>(Status::GENERAL);
+  const EllipticCurve& cv = cf.curve;
+  c.message = cv.is_helix ? "the constants are a helix (double root of f)" : "";
+  // A general configuration has no single radius or angle; for the helix limit they are exact.
+  c.theta = std::acos(std::clamp(cv.g1, -1.0, 1.0));  // at the base (a turning point)
+  if (cv.is_helix) {
+    c.radius = cv.rho_max;
+    c.helix_angle = 0.5 * 3.14159265358979323846 - c.theta;
+  }
+  c.twist_rate = cv.twist_rate;
+  c.axial_force = cv.force;
+  c.axial_moment = cv.axial_moment;
+  c.twist_moment = cv.twist_moment;
+  c.tension = cv.force * cv.g1 > 0.0;
+  c.a = cv.constants.a;
+  c.l = cv.constants.l;
+  c.m = cv.constants.m;
+  c.p = cv.constants.p;
+  c.roots.assign(cf.roots.begin(), cf.roots.end());
+  c.axis_point.x = cf.axis_point.x();
+  c.axis_point.y = cf.axis_point.y();
+  c.axis_point.z = cf.axis_point.z();
+  c.axis_direction.z = 1.0;
+  c.tip_pose = toPoseMsg(Pose{cf.position.back(), cf.orientation.back()});
+  c.base_pose = toPoseMsg(Pose{cf.position.front(), cf.orientation.front()});
+  c.residual = cf.residual;
+  c.energy = elasticEnergy(cf);
+  c.length = cf.length;
+  c.diameter = diameter;
+  c.curvature = maxCurvature(cv);  // the largest along the rod
+  c.bending_strain = 0.5 * c.curvature * diameter;
+  c.self_contact = contact.contact;
+  c.contact_distance = contact.distance;
+  c.k2 = cv.k2;
+  c.period = std::isfinite(cv.period) ? cv.period : 0.0;
+  c.rho_min = cv.rho_min;
+  c.rho_max = cv.rho_max;
+  c.branch_count = 1;
   c.method = "direct";
   return c;
 }

@@ -162,6 +162,7 @@ RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
   diag_pub_ = pnh_.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
   // Latest wins: a queue of one, so a flood of wrenches never builds a backlog.
   wrench_sub_ = pnh_.subscribe("wrench", 1, &RodNode::wrenchCallback, this, ros::TransportHints().tcpNoDelay());
+  axial_sub_ = pnh_.subscribe("axial_load", 1, &RodNode::axialCallback, this, ros::TransportHints().tcpNoDelay());
   solve_srv_ = pnh_.advertiseService("solve", &RodNode::solveService, this);
   if (params_.tf_rate > 0.0 && params_.publish_tf) tf_timer_ = pnh_.createTimer(ros::Duration(1.0 / params_.tf_rate), &RodNode::tfTimer, this);
 
@@ -210,9 +211,24 @@ void RodNode::wrenchCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg) 
   if (!toBaseFrame(*msg, &f, &m, &err) || !applyWrench(f, m, msg->header.stamp, &err)) reportError(err);
 }
 
+void RodNode::axialCallback(const AxialLoad::ConstPtr& msg) {
+  std::string err;
+  if (!std::isfinite(msg->axial_force) || !std::isfinite(msg->axial_moment) || !std::isfinite(msg->twist_moment))
+    err = "axial load contains NaN or Inf";
+  else if (!msg->header.frame_id.empty() && msg->header.frame_id != params_.base_frame)
+    err = "axial load in frame '" + msg->header.frame_id + "': it must be given in the base frame '" +
+          params_.base_frame + "' (its axis is +z there)";
+  else if (applySolution(solveAxial(rod_, msg->axial_force, msg->axial_moment, msg->twist_moment), msg->header.stamp,
+                         &err))
+    return;
+  reportError(err);
+}
+
 bool RodNode::applyWrench(const Vec3& force, const Vec3& torque, const ros::Time& stamp, std::string* error) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const Solution sol = solveWrench(rod_, force, torque);
+  return applySolution(solveWrench(rod_, force, torque), stamp, error);
+}
+
+bool RodNode::applySolution(const Solution& sol, const ros::Time& stamp, std::string* error) {
   if (!sol.ok()) {
     *error = std::string(toString(sol.status)) + ": " + sol.message;
     return false;
@@ -240,7 +256,6 @@ bool RodNode::applyWrench(const Vec3& force, const Vec3& torque, const ros::Time
   last_branch_ = b;
   have_branch_ = true;
   publishSolution(b, sol, idx, st, lost);
-  (void)t0;
   return true;
 }
 
@@ -445,7 +460,16 @@ bool RodNode::solveService(SolveRod::Request& req, SolveRod::Response& res) {
   if (req.samples == 1 || req.samples > 100000)
     return fail("invalid samples = " + std::to_string(req.samples) + ": valid range is 0 (node default) or [2, 100000]");
   const Rod rod = Rod::fromParameters(rp);
+  const std::string method = req.method.empty() ? "direct" : req.method;
+  if (method != "direct" && method != "steepest_descent")
+    return fail("unknown method '" + req.method + "': valid methods are \"\" or \"direct\" (closed form) and "
+                "\"steepest_descent\" (the paper's)");
+  if (req.mode == SolveRod::Request::CONSTANTS) {
+    if (method != "direct") return fail("method '" + method + "' does not apply to CONSTANTS requests: use \"direct\"");
+    return solveConstantsRequest(req, rod, rp, header, t0, res) || fail(res.message);
+  }
 
+  if (method == "steepest_descent") return fail("method 'steepest_descent' is not available yet in this build");
   Solution sol;
   if (req.mode == SolveRod::Request::WRENCH) {
     Vec3 f, m;
@@ -455,7 +479,7 @@ bool RodNode::solveService(SolveRod::Request& req, SolveRod::Response& res) {
   } else if (req.mode == SolveRod::Request::AXIAL) {
     sol = solveAxial(rod, req.axial_force, req.axial_moment, req.twist_moment);
   } else {
-    return fail("unknown mode " + std::to_string(req.mode) + ": valid modes are 0 (WRENCH) and 1 (AXIAL)");
+    return fail("unknown mode " + std::to_string(req.mode) + ": valid modes are 0 (WRENCH), 1 (AXIAL), 2 (CONSTANTS)");
   }
   if (!sol.ok()) return fail(std::string(toString(sol.status)) + ": " + sol.message);
 
@@ -484,6 +508,49 @@ bool RodNode::solveService(SolveRod::Request& req, SolveRod::Response& res) {
   toPathMsg(samp, header, &res.centerline);
   res.success = true;
   res.message = sol.message.empty() ? "ok" : sol.message;
+  return true;
+}
+
+bool RodNode::solveConstantsRequest(const SolveRod::Request& req, const Rod& rod, const core::RodParameters& rp,
+                                    const std_msgs::Header& header, std::chrono::steady_clock::time_point t0,
+                                    SolveRod::Response& res) {
+  const EllipticConstants c{req.a, req.l, req.m, req.p};
+  if (!std::isfinite(c.a) || !std::isfinite(c.l) || !std::isfinite(c.m) || !std::isfinite(c.p)) {
+    res.message = "constants contain NaN or Inf";
+    return false;
+  }
+  const EllipticCurve curve = prepareElliptic(rod.stiffness, c);
+  if (!curve.ok) {
+    res.message = "invalid constants: " + curve.message;
+    return false;
+  }
+  std::size_t samples = req.samples;
+  if (samples == 0) {
+    const SceneOptions o = sceneOptions();
+    samples = o.fixed_samples;
+    if (params_.adaptive_sampling) {
+      // The chord rule of the helix with the largest curvature along the rod.
+      const double kappa = maxCurvature(curve), tol = params_.chord_tolerance * rp.diameter;
+      const double segs = kappa > 0.0 ? std::ceil(rod.length / std::sqrt(8.0 * tol / kappa)) : 1.0;
+      samples = static_cast<std::size_t>(std::clamp(segs + 1.0, static_cast<double>(o.min_samples),
+                                                    static_cast<double>(o.max_samples)));
+    }
+  }
+  const EllipticConfiguration cf = solveConstants(rod.stiffness, rod.length, c, samples);
+  if (!cf.ok) {
+    res.message = "invalid constants: " + cf.message;
+    return false;
+  }
+  // Self-contact on the sampled curve; between samples it can be off by at most their spacing.
+  const SelfContact contact = sampledSelfContact(cf.s, cf.position, rp.diameter, maxCurvature(curve));
+  res.configuration = toConfigurationMsg(cf, header, rp.diameter, contact);
+  res.configuration.solve_time = seconds(t0);
+  res.branches.assign(1, res.configuration);
+  std::vector<CenterlineSample> samp(cf.s.size());
+  for (std::size_t i = 0; i < samp.size(); ++i) samp[i] = CenterlineSample{cf.s[i], cf.position[i], cf.orientation[i]};
+  toPathMsg(samp, header, &res.centerline);
+  res.success = true;
+  res.message = curve.is_helix ? "ok: the constants are a helix" : "ok";
   return true;
 }
 

@@ -13,7 +13,7 @@
 namespace helix_rod {
 namespace testing {
 
-inline Stiffness paperStiffness() { return stiffness(RodParameters{}); }
+inline Stiffness paperStiffness() { return stiffness(core::RodParameters{}); }
 
 /// A test case: p and the roots in physics.md §7 order, signs of l + m and l - m, length in periods.
 struct Design {

@@ -12,14 +12,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <string>
 
+#include "helix_rod/AxialLoad.h"
 #include "helix_rod/RodConfiguration.h"
 #include "helix_rod/SolveRod.h"
 #include "helix_rod/cosserat.h"
 #include "helix_rod/helix.h"
+#include "../core/elliptic_designs.h"
 
 namespace {
 
@@ -354,6 +357,191 @@ TEST_F(NodeTest, BadWrenchKeepsLastGoodConfiguration) {
   srv.request.wrench = wrench(0, 0, 1, 0.01, 0, 0);
   ASSERT_TRUE(client_.call(srv));
   EXPECT_TRUE(srv.response.success);
+}
+
+// CONSTANTS: general (elliptic) configurations from (a, l, m, p) against an independent Cosserat integration
+// started from the response's own tip pose and load fields.
+TEST_F(NodeTest, ServiceConstantsAgreesWithIndependentIntegration) {
+  using namespace helix_rod::testing;
+  const double A = paperStiffness().A;
+  for (const Design& d : designs()) {
+    SCOPED_TRACE(d.name);
+    const helix_rod::EllipticConstants c = constantsFromRoots(d);
+    helix_rod::SolveRod srv;
+    srv.request.mode = helix_rod::SolveRod::Request::CONSTANTS;
+    srv.request.a = c.a;
+    srv.request.l = c.l;
+    srv.request.m = c.m;
+    srv.request.p = c.p;
+    srv.request.rod.length = d.periods * designPeriod(d);
+    srv.request.samples = 300;
+    ASSERT_TRUE(client_.call(srv));
+    ASSERT_TRUE(srv.response.success) << srv.response.message;
+    const auto& cf = srv.response.configuration;
+    EXPECT_EQ(cf.status, helix_rod::RodConfiguration::GENERAL);
+    ASSERT_EQ(srv.response.centerline.poses.size(), 300u);
+    ASSERT_EQ(srv.response.branches.size(), 1u);
+    EXPECT_NEAR(cf.axial_force, 0.5 * c.p * A, 1e-12 * std::fabs(c.p * A));
+    EXPECT_NEAR(cf.axial_moment, c.l * A, 1e-12 * std::fabs(c.l * A) + 1e-300);
+    EXPECT_NEAR(cf.twist_moment, c.m * A, 1e-12 * std::fabs(c.m * A) + 1e-300);
+    ASSERT_EQ(cf.roots.size(), 3u);
+    EXPECT_LE(cf.roots[0], cf.roots[1]);
+    EXPECT_LE(cf.roots[1], cf.roots[2]);
+    EXPECT_NEAR(cf.k2, designK2(d), 1e-9);
+    // The base sits at a turning point theta = acos(g1) at the origin.
+    EXPECT_NEAR(std::cos(cf.theta), d.g1, 1e-9);
+    EXPECT_EQ(cf.base_pose.position.x, 0.0);
+    EXPECT_LT(cosseratDeviation(cf, srv.response.centerline, 3.89e9, 0.25, 0.005), 1e-9);
+    for (double v : {cf.radius, cf.theta, cf.pitch, cf.turns, cf.curvature, cf.energy, cf.rho_min, cf.rho_max,
+                     cf.period, cf.residual, cf.contact_distance})
+      EXPECT_TRUE(std::isfinite(v));
+    EXPECT_GT(cf.energy, 0.0);
+  }
+}
+
+TEST_F(NodeTest, ServiceConstantsOfAHelixGiveTheHelix) {
+  helix_rod::SolveRod w;
+  w.request.mode = helix_rod::SolveRod::Request::AXIAL;
+  w.request.axial_force = 0.5;
+  w.request.axial_moment = 0.3;
+  w.request.twist_moment = 0.2;
+  ASSERT_TRUE(client_.call(w));
+  ASSERT_TRUE(w.response.success);
+  const auto& h = w.response.configuration;
+  helix_rod::SolveRod c;
+  c.request.mode = helix_rod::SolveRod::Request::CONSTANTS;
+  c.request.a = h.a;
+  c.request.l = h.l;
+  c.request.m = h.m;
+  c.request.p = h.p;
+  c.request.samples = 50;
+  ASSERT_TRUE(client_.call(c));
+  ASSERT_TRUE(c.response.success) << c.response.message;
+  EXPECT_NE(c.response.message.find("helix"), std::string::npos) << c.response.message;
+  EXPECT_NEAR(c.response.configuration.radius, h.radius, 1e-9 * h.radius);
+  EXPECT_NEAR(c.response.configuration.theta, h.theta, 1e-9);
+  EXPECT_LT(cosseratDeviation(c.response.configuration, c.response.centerline, 3.89e9, 0.25, 0.005), 1e-9);
+}
+
+TEST_F(NodeTest, ServiceRejectsBadConstantsAndMethods) {
+  helix_rod::SolveRod srv;
+  srv.request.mode = helix_rod::SolveRod::Request::CONSTANTS;
+  srv.request.a = 1.0;
+  srv.request.l = 0.5;
+  srv.request.m = 0.2;
+  srv.request.p = 0.0;
+  expectRejected(client_, srv, "constants");
+  srv.request.p = std::nan("");
+  expectRejected(client_, srv, "NaN");
+  srv.request.p = 1.0;
+  srv.request.method = "steepest_descent";
+  expectRejected(client_, srv, "does not apply");
+  srv.request.mode = helix_rod::SolveRod::Request::WRENCH;
+  srv.request.wrench = wrench(0, 0, 1, 0.01, 0, 0);
+  srv.request.method = "newton";
+  expectRejected(client_, srv, "method");
+}
+
+TEST_F(NodeTest, AxialLoadTopicIsSolved) {
+  ros::Publisher ap = nh_.advertise<helix_rod::AxialLoad>("/helix_rod/axial_load", 1);
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(10.0);
+  while (ap.getNumSubscribers() == 0 && ros::WallTime::now() < end) ros::WallDuration(0.01).sleep();
+  helix_rod::AxialLoad a;
+  a.axial_force = 0.37;
+  a.axial_moment = 0.3;
+  a.twist_moment = 0.2;
+  ap.publish(a);
+  ASSERT_TRUE(waitFor([&] { return std::fabs(inbox.config.axial_force - 0.37) < 1e-12; }, 10.0));
+  EXPECT_EQ(inbox.config.status, helix_rod::RodConfiguration::OK);
+  EXPECT_NEAR(inbox.config.axis_direction.z, 1.0, 1e-12);
+  a.axial_force = std::nan("");
+  int d0;
+  {
+    std::lock_guard<std::mutex> l(inbox.mu);
+    d0 = inbox.diags;
+  }
+  ap.publish(a);
+  ASSERT_TRUE(waitFor([&] { return inbox.diags > d0; }, 10.0));
+  EXPECT_NEAR(inbox.config.axial_force, 0.37, 1e-12);  // the last good configuration stays
+}
+
+// Quasi-static deformation (paper §4, Fig. 4): ramps of at least 200 load steps through the node, each step
+// waited for. Run by test_ramp.test on a fresh node, in this order (the first step has no previous branch).
+std::vector<helix_rod::RodConfiguration> rampConfigs(ros::Publisher& pub, int steps,
+                                                     const std::function<void(int)>& publish_step,
+                                                     const std::function<bool(const helix_rod::RodConfiguration&, int)>& is_step) {
+  std::vector<helix_rod::RodConfiguration> out;
+  for (int i = 0; i < steps; ++i) {
+    publish_step(i);
+    EXPECT_TRUE(waitFor([&] { return is_step(inbox.config, i); }, 10.0)) << "step " << i;
+    std::lock_guard<std::mutex> l(inbox.mu);
+    out.push_back(inbox.config);
+  }
+  (void)pub;
+  return out;
+}
+
+// The paper's Fig. 4 process (launch/paper_fig4.launch, docs/paper_table1.md): the paper's rod, its force
+// 47.5 N and initial angle arccos 0.2 (cos(theta) = 0.2) with R0 = 5 mm, i.e. the tip torque
+// (F0 R0, 0, M_par), M_par from (2); F rises to 1100 N (below the fold near M_par^2/(4A) ~ 1150 N) at that
+// fixed torque. R shrinks, theta falls (the helix angle pi/2 - theta grows), the limit is the straight rod,
+// and the branch followed stays the tension branch with no jump. test_ramp.test runs it on a fresh node.
+TEST_F(NodeTest, RampPaperFig4) {
+  const double A = helix_rod::stiffness(helix_rod::core::RodParameters{}).A;
+  const double F0 = 47.5, R0 = 0.005, g0 = 0.2, s0 = std::sqrt(1 - g0 * g0);
+  const double Mperp = F0 * R0, Mpar = (F0 * R0 * R0 * g0 + A * s0 * s0) / (R0 * s0);
+  const int steps = 250;
+  auto F = [&](int i) { return F0 * std::pow(1100.0 / F0, i / (steps - 1.0)); };
+  const auto cfg = rampConfigs(
+      pub_, steps, [&](int i) { pub_.publish(wrench(0, 0, F(i), Mperp, 0, Mpar)); },
+      [&](const helix_rod::RodConfiguration& c, int i) { return std::fabs(c.axial_force - F(i)) < 1e-9 * F(i); });
+  ASSERT_EQ(cfg.size(), static_cast<std::size_t>(steps));
+  EXPECT_NEAR(std::cos(cfg.front().theta), g0, 1e-9);
+  EXPECT_NEAR(cfg.front().radius, R0, 1e-12);
+  EXPECT_FALSE(cfg.front().self_contact);
+  for (int i = 1; i < steps; ++i) {
+    const auto &a = cfg[i - 1], &b = cfg[i];
+    EXPECT_FALSE(b.branch_lost) << "step " << i;
+    EXPECT_TRUE(b.tension) << "step " << i;
+    EXPECT_LT(b.radius, a.radius) << "step " << i;
+    EXPECT_GT(b.helix_angle, a.helix_angle) << "step " << i;
+    EXPECT_LT(std::fabs(b.beta - a.beta), 0.1) << "unreported jump at step " << i;
+  }
+  EXPECT_LT(cfg.back().radius, 0.06 * R0);
+  EXPECT_GT(std::cos(cfg.back().theta), 0.999);
+}
+
+// The wrench reading: F rises along +z at a fixed tip torque with an axial part (M_par = 1 N m): the node
+// starts on the tension branch (default rule; test_ramp_fold.test runs it on a fresh node), R = |M_perp|/F shrinks, theta falls (helix angle pi/2 - theta
+// grows) until the tension branch ends at its fold near the Greenhill load M_par^2/(4A) ~ 2.1 N; the node says
+// so (branch_lost) and continues on the compression branch, where |pi/2 - theta| grows towards the straight rod.
+TEST_F(NodeTest, RampWrenchThroughFold) {
+  const int steps = 201;
+  auto F = [](int i) { return 0.5 + 4.5 * i / 200.0; };
+  const auto cfg = rampConfigs(
+      pub_, steps, [&](int i) { pub_.publish(wrench(0, 0, F(i), 0.05, 0, 1.0)); },
+      [&](const helix_rod::RodConfiguration& c, int i) { return std::fabs(c.axial_force - F(i)) < 1e-9; });
+  ASSERT_EQ(cfg.size(), static_cast<std::size_t>(steps));
+  EXPECT_TRUE(cfg.front().tension);  // fresh node, no previous branch: the default rule picks a tension branch
+  int lost = 0;
+  for (int i = 1; i < steps; ++i) {
+    const auto &a = cfg[i - 1], &b = cfg[i];
+    EXPECT_LE(b.radius, a.radius * (1 + 1e-12)) << "step " << i;  // R = |M_perp|/F on every branch
+    const double jump = std::fabs(b.beta - a.beta);
+    if (b.branch_lost) {
+      ++lost;
+      EXPECT_TRUE(a.tension);
+      EXPECT_FALSE(b.tension);
+      EXPECT_GT(jump, 0.5);
+      EXPECT_NE(b.message.find("fold"), std::string::npos) << b.message;
+      continue;
+    }
+    EXPECT_LT(jump, 0.1) << "unreported branch jump at step " << i;
+    EXPECT_GE(std::fabs(0.5 * M_PI - b.theta), std::fabs(0.5 * M_PI - a.theta) - 1e-12) << "step " << i;
+  }
+  EXPECT_EQ(lost, 1);
+  EXPECT_FALSE(cfg.back().tension);
+  EXPECT_GT(cfg.back().theta, 3.0);  // towards the straight rod
 }
 
 TEST(NodeStartup, InvalidParameterExitsNonZero) {

@@ -14,6 +14,8 @@
 
 #include "helix_rod/RodConfiguration.h"
 #include "helix_rod/centerline.h"
+#include "helix_rod/elliptic.h"
+#include "helix_rod/general.h"
 #include "helix_rod/helix.h"
 
 namespace helix_rod {
@@ -24,6 +26,11 @@ geometry_msgs::Pose toPoseMsg(const Pose& p);
 RodConfiguration toConfigurationMsg(const HelixBranch& b, const std_msgs::Header& header, double diameter);
 
 /// An error configuration: status and message set, every number 0.
+/// A general configuration (CONSTANTS request): status GENERAL; fields that do not apply are 0. Its curvature
+/// field is the largest along the rod; theta is the value at the base.
+RodConfiguration toConfigurationMsg(const EllipticConfiguration& cf, const std_msgs::Header& header,
+                                    double diameter, const SelfContact& contact);
+
 RodConfiguration errorConfiguration(Status status, const std::string& message, const std_msgs::Header& header);
 
 /// The centerline as a Path (one PoseStamped per sample, x axis along the tangent).

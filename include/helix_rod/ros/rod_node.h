@@ -13,12 +13,14 @@
 #include <tf2_ros/transform_listener.h>
 #include <std_msgs/Header.h>
 
+#include <chrono>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
 #include "helix_rod/RodConfiguration.h"
+#include "helix_rod/AxialLoad.h"
 #include "helix_rod/SolveRod.h"
 #include "helix_rod/centerline.h"
 #include "helix_rod/helix.h"
@@ -68,6 +70,11 @@ class RodNode {
   bool solveService(SolveRod::Request& req, SolveRod::Response& res);
   void tfTimer(const ros::TimerEvent&);
 
+  bool solveConstantsRequest(const SolveRod::Request& req, const Rod& rod, const core::RodParameters& rp,
+                             const std_msgs::Header& header, std::chrono::steady_clock::time_point t0,
+                             SolveRod::Response& res);
+  void axialCallback(const AxialLoad::ConstPtr& msg);
+  bool applySolution(const Solution& sol, const ros::Time& stamp, std::string* error);
   bool toBaseFrame(const geometry_msgs::WrenchStamped& w, Vec3* force, Vec3* torque, std::string* error);
   void publishSolution(const HelixBranch& b, const Solution& sol, int index, const ros::Time& stamp, bool lost);
   void publishPath();     // builds ~centerline from last_branch_ (mutex held)
@@ -85,7 +92,7 @@ class RodNode {
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
-  ros::Subscriber wrench_sub_;
+  ros::Subscriber wrench_sub_, axial_sub_;
   ros::Publisher config_pub_, path_pub_, marker_pub_, diag_pub_;
   ros::ServiceServer solve_srv_;
   ros::Timer tf_timer_;
