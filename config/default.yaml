@@ -10,7 +10,7 @@ samples: 100             # centerline samples
 tube_sides: 16           # sides of the tube mesh
 tf_timeout: 0.05         # [s] wait for the transform of a wrench's frame
 tf_rate: 10.0            # [Hz] periodic re-broadcast of rod_tip and rod_axis
-branch_jump: 0.5         # [rad] beta jump above which the followed branch counts as lost (fold)
+branch_jump: 0.5         # [rad] largest beta change of one continuation sub-step (beyond it: fold, branch lost)
 follow_branch: true      # continuation from the previous branch
 tube_color: [1.0, 0.45, 0.0, 1.0]
 adaptive_sampling: true  # sample count from chord_tolerance, within [min_samples, max_samples]; false: `samples`

@@ -13,6 +13,7 @@
   <arg name="force_end" default="475.0" doc="[N]"/>
   <arg name="torque" default="[6.0, 0.0, 0.0]" doc="[N m], about the tip point"/>
   <arg name="print" default="true" doc="print each solved configuration"/>
+  <arg name="bounce" default="false" doc="alternate the sweep direction each loop"/>
 
   <include file="$(find helix_rod)/launch/helix_rod.launch">
     <arg name="rviz" value="$(arg rviz)"/>
@@ -30,5 +31,6 @@
     <param name="rate" value="$(arg rate)"/>
     <param name="loops" value="$(arg loops)"/>
     <param name="print" value="$(arg print)"/>
+    <param name="bounce" value="$(arg bounce)"/>
   </node>
 </launch>

@@ -11,6 +11,8 @@ Private parameters (SI units):
   ~steps                    [-]    number of loads in one sweep (default 60)
   ~rate                     [Hz]   loads per second (default 10)
   ~loops                    [-]    sweeps to play (0: forever; default 1)
+  ~bounce                   [-]    alternate the sweep direction each loop (up, down, up, ...), so a followed
+                                   branch is retraced instead of jumping back to the start (default false)
   ~frame                    [-]    frame_id of the wrench (default "" = the node's base frame)
   ~print                    [-]    print each configuration (default true)
 """
@@ -32,7 +34,9 @@ def on_config(c):
               c.axial_force, STATUS.get(c.status, str(c.status)), c.radius, c.theta, c.helix_angle, c.turns,
               c.pitch, "tension" if c.tension else "compression",
               {1: "right", -1: "left", 0: "-"}[c.handedness], c.branch_index + 1, c.branch_count,
-              c.residual, c.solve_time * 1e6), flush=True)
+              c.residual, c.solve_time * 1e6) +
+          ("  SELF-CONTACT" if c.self_contact else "") + ("  BRANCH LOST AT FOLD" if c.branch_lost else ""),
+          flush=True)
 
 
 def main():
@@ -45,6 +49,7 @@ def main():
     rate = float(rospy.get_param("~rate", 10.0))
     loops = int(rospy.get_param("~loops", 1))
     frame = rospy.get_param("~frame", "")
+    bounce = bool(rospy.get_param("~bounce", False))
     n = math.sqrt(sum(x * x for x in d))
     if not (f0 > 0 and f1 > 0 and steps >= 2 and rate > 0 and n > 0 and len(tq) == 3):
         rospy.logfatal("load_sweep: need force_start, force_end > 0, steps >= 2, rate > 0, a force direction "
@@ -62,7 +67,10 @@ def main():
         for i in range(steps):
             if rospy.is_shutdown():
                 break
-            f = f0 * (f1 / f0) ** (i / (steps - 1.0))
+            x = i / (steps - 1.0)
+            if bounce and k % 2 == 1:
+                x = 1.0 - x
+            f = f0 * (f1 / f0) ** x
             w = WrenchStamped()
             w.header.stamp = rospy.Time.now()
             w.header.frame_id = frame

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "helix_rod/continuation.h"
 #include "helix_rod/ros/conversions.h"
 
 namespace helix_rod {
@@ -225,10 +226,11 @@ void RodNode::axialCallback(const AxialLoad::ConstPtr& msg) {
 }
 
 bool RodNode::applyWrench(const Vec3& force, const Vec3& torque, const ros::Time& stamp, std::string* error) {
-  return applySolution(solveWrench(rod_, force, torque), stamp, error);
+  return applySolution(solveWrench(rod_, force, torque), stamp, error, &force, &torque);
 }
 
-bool RodNode::applySolution(const Solution& sol, const ros::Time& stamp, std::string* error) {
+bool RodNode::applySolution(const Solution& sol, const ros::Time& stamp, std::string* error, const Vec3* force,
+                            const Vec3* torque) {
   if (!sol.ok()) {
     *error = std::string(toString(sol.status)) + ": " + sol.message;
     return false;
@@ -236,25 +238,32 @@ bool RodNode::applySolution(const Solution& sol, const ros::Time& stamp, std::st
   std::lock_guard<std::mutex> lock(mutex_);
   int idx = -1;
   bool lost = false;
-  if (params_.follow_branch && have_branch_) {
-    idx = selectBranch(sol, &last_branch_);
-    if (std::fabs(std::remainder(sol.branches[idx].beta - last_branch_.beta, 2.0 * kPi)) > params_.branch_jump) {
-      lost = true;
-      idx = selectBranch(sol, nullptr);
-    }
+  if (params_.follow_branch && have_branch_ && force && torque) {
+    // Continuation along the straight load path from the last solved load (continuation.h).
+    ContinuationOptions co;
+    co.max_jump = params_.branch_jump;
+    const ContinuationResult c = followBranch(rod_, last_branch_, last_force_, last_torque_, *force, *torque, sol, co);
+    idx = c.index;
+    lost = c.lost;
   } else {
     idx = selectBranch(sol, nullptr);
   }
   const HelixBranch& b = sol.branches[idx];
   if (!lost && have_branch_ && params_.change_tolerance > 0.0 && shapeChange(b, last_branch_) <= params_.change_tolerance)
-    return true;  // below the change tolerance: republish nothing
+    return true;  // below the change tolerance: republish nothing (and continue from the published state)
   if (lost)
-    ROS_WARN("helix_rod: the followed branch (beta = %.4f rad) disappeared (fold); switched to branch %d of %zu "
+    ROS_WARN("helix_rod: the followed branch (beta = %.4f rad) ended at a fold; switched to branch %d of %zu "
              "(beta = %.4f rad) by the default rule",
              last_branch_.beta, idx, sol.branches.size(), b.beta);
   const ros::Time st = stamp.isZero() ? ros::Time::now() : stamp;
   last_branch_ = b;
   have_branch_ = true;
+  if (force && torque) {
+    last_force_ = *force;
+    last_torque_ = *torque;
+  } else {
+    branchWrench(b, &last_force_, &last_torque_);
+  }
   publishSolution(b, sol, idx, st, lost);
   return true;
 }

@@ -74,7 +74,10 @@ class RodNode {
                              const std_msgs::Header& header, std::chrono::steady_clock::time_point t0,
                              SolveRod::Response& res);
   void axialCallback(const AxialLoad::ConstPtr& msg);
-  bool applySolution(const Solution& sol, const ros::Time& stamp, std::string* error);
+  /// Publishes the branch of @p sol reached from the last one: by continuation from the last load when the
+  /// new load (@p force, @p torque) is given, else (axial loads) by the default rule.
+  bool applySolution(const Solution& sol, const ros::Time& stamp, std::string* error, const Vec3* force = nullptr,
+                     const Vec3* torque = nullptr);
   bool toBaseFrame(const geometry_msgs::WrenchStamped& w, Vec3* force, Vec3* torque, std::string* error);
   void publishSolution(const HelixBranch& b, const Solution& sol, int index, const ros::Time& stamp, bool lost);
   void publishPath();     // builds ~centerline from last_branch_ (mutex held)
@@ -104,6 +107,7 @@ class RodNode {
   std::vector<CenterlineSample> samples_;  // reused buffers
   std::vector<Vec3> vertices_;
   std::size_t marker_count_ = 0;
+  Vec3 last_force_ = Vec3::Zero(), last_torque_ = Vec3::Zero();  // the load of last_branch_ (base frame)
   bool path_stale_ = false, markers_stale_ = false;  // last_branch_ not yet drawn on that topic
   std_msgs::Header header_;                          // of last_branch_
   ros::WallTime last_ok_diag_;

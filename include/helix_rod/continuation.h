@@ -1,0 +1,42 @@
+/**
+ * @file continuation.h
+ * @brief Quasi-static load following (the paper's §4 "dynamic deformation"): the branch reached from a
+ *        previous equilibrium when the tip wrench changes. ROS-free.
+ *
+ * The load moves along the straight path (F, M)(t) = (1 - t)(F0, M0) + t (F1, M1), t in [0, 1]. The followed
+ * branch is carried along it in adaptive sub-steps: a sub-step is accepted when the nearest branch of the
+ * new solution (branchDistance) is unambiguous — at most half as far as the second nearest — and no further
+ * than max_jump; otherwise the sub-step is halved, down to min_step. When even the smallest sub-step cannot
+ * continue the branch within max_jump, the branch has ended at a fold (it merged with a neighbour and both
+ * disappeared): `lost` is set and the branch is picked by selectBranch's default rule on the final load.
+ * A large load step therefore does not count as a fold, and a step that passes close to a fold is resolved by
+ * refinement rather than by a guess.
+ */
+#pragma once
+
+#include "helix_rod/helix.h"
+
+namespace helix_rod {
+
+struct ContinuationOptions {
+  double max_jump = 0.5;    ///< [rad] largest branchDistance of one accepted sub-step
+  double min_step = 1.0 / 4096.0;  ///< smallest sub-step of t
+  int max_solves = 200;     ///< cap on the solves of one call
+};
+
+struct ContinuationResult {
+  int index = -1;      ///< into the final solution's branches (-1: no solution)
+  bool lost = false;   ///< the followed branch ended at a fold; index is by the default rule
+  int solves = 0;      ///< intermediate solves done (0 when the step was unambiguous)
+  double lost_at = 1.0;  ///< t where the branch was lost (1 if not lost)
+};
+
+/**
+ * @brief Follows @p previous (an equilibrium under (F0, M0)) to the load (F1, M1), whose solution @p target
+ * the caller has already computed. Needs target.ok().
+ */
+ContinuationResult followBranch(const Rod& rod, const HelixBranch& previous, const Vec3& F0, const Vec3& M0,
+                                const Vec3& F1, const Vec3& M1, const Solution& target,
+                                const ContinuationOptions& opt = ContinuationOptions());
+
+}  // namespace helix_rod

@@ -1,0 +1,99 @@
+// Branch following (continuation.h) against a brute-force reference: nearest-branch selection over thousands
+// of tiny load steps (selectBranch with the previous branch), and the fold located independently by the
+// change of the branch count on a dense scan.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "helix_rod/continuation.h"
+#include "helix_rod/helix.h"
+
+using namespace helix_rod;
+
+namespace {
+
+struct Path {
+  Vec3 M;
+  std::vector<double> F;  // force along +z at each coarse step
+};
+
+/// Reference: the branch reached at each coarse step by nearest selection over `fine` tiny steps between them.
+std::vector<HelixBranch> fineFollow(const Rod& rod, const Path& p, const HelixBranch& start, int fine) {
+  std::vector<HelixBranch> out{start};
+  HelixBranch cur = start;
+  for (std::size_t k = 1; k < p.F.size(); ++k)
+    for (int j = 1; j <= fine; ++j) {
+      const double F = p.F[k - 1] + (p.F[k] - p.F[k - 1]) * j / fine;
+      const Solution s = solveWrench(rod, Vec3(0, 0, F), p.M);
+      cur = s.branches.at(selectBranch(s, &cur));
+      if (j == fine) out.push_back(cur);
+    }
+  return out;
+}
+
+}  // namespace
+
+// The paper's Fig. 4 load (launch/paper_fig4.launch) in 12 coarse steps up and back down: the coarse steps
+// reach the same branch as 2000 tiny steps, and nothing is reported lost (the fold is beyond the sweep).
+TEST(Continuation, CoarseStepsMatchFineFollowing) {
+  const Rod rod = Rod::fromParameters(RodParameters{});
+  const Vec3 M(0.2375, 0.0, 23.434974);
+  Path p{M, {}};
+  for (int i = 0; i < 12; ++i) p.F.push_back(47.5 * std::pow(1100.0 / 47.5, i / 11.0));
+  for (int i = 10; i >= 0; --i) p.F.push_back(47.5 * std::pow(1100.0 / 47.5, i / 11.0));
+  const Solution s0 = solveWrench(rod, Vec3(0, 0, p.F[0]), M);
+  const HelixBranch start = s0.branches.at(selectBranch(s0, nullptr));
+  ASSERT_NEAR(std::cos(start.theta), 0.2, 1e-6);
+  const std::vector<HelixBranch> ref = fineFollow(rod, p, start, 2000);
+  HelixBranch cur = start;
+  for (std::size_t k = 1; k < p.F.size(); ++k) {
+    const Solution s = solveWrench(rod, Vec3(0, 0, p.F[k]), M);
+    const ContinuationResult c = followBranch(rod, cur, Vec3(0, 0, p.F[k - 1]), M, Vec3(0, 0, p.F[k]), M, s);
+    ASSERT_GE(c.index, 0);
+    EXPECT_FALSE(c.lost) << "step " << k;
+    cur = s.branches[c.index];
+    EXPECT_NEAR(cur.beta, ref[k].beta, 1e-9) << "step " << k << " F " << p.F[k];
+  }
+  EXPECT_NEAR(cur.beta, start.beta, 1e-9);  // retraced back to the start
+  // Nearest selection without refinement jumps to the other tension branch on the way down (why it exists).
+  const Solution top = solveWrench(rod, Vec3(0, 0, p.F[11]), M), next = solveWrench(rod, Vec3(0, 0, p.F[12]), M);
+  const HelixBranch& at_top = top.branches.at(selectBranch(top, &ref[11]));
+  EXPECT_GT(std::fabs(next.branches.at(selectBranch(next, &at_top)).beta - ref[12].beta), 1e-3);
+}
+
+// Over the tension branch's fold (near the Greenhill load M_par^2/(4A)): the branch is lost once, at the load
+// where the dense scan sees the branch count drop, and the default rule picks the compression branch.
+TEST(Continuation, FoldIsReportedWhereTheBranchCountDrops) {
+  const Rod rod = Rod::fromParameters(RodParameters{});
+  const Vec3 M(0.05, 0.0, 1.0);
+  // Independent location of the fold: the first F of a fine scan with fewer branches.
+  double F_fold = 0.0;
+  std::size_t n_prev = 0;
+  for (int i = 0; i <= 20000; ++i) {
+    const double F = 1.5 + 1.0 * i / 20000.0;
+    const std::size_t n = solveWrench(rod, Vec3(0, 0, F), M).branches.size();
+    if (i > 0 && n < n_prev) {
+      F_fold = F;
+      break;
+    }
+    n_prev = n;
+  }
+  ASSERT_GT(F_fold, 0.0);
+  const double Fa = 0.5, Fb = 5.0;
+  const Solution sa = solveWrench(rod, Vec3(0, 0, Fa), M), sb = solveWrench(rod, Vec3(0, 0, Fb), M);
+  const HelixBranch start = sa.branches.at(selectBranch(sa, nullptr));
+  ASSERT_TRUE(start.tension);
+  const ContinuationResult c = followBranch(rod, start, Vec3(0, 0, Fa), M, Vec3(0, 0, Fb), M, sb);
+  EXPECT_TRUE(c.lost);
+  const double F_lost = Fa + (Fb - Fa) * c.lost_at;
+  EXPECT_NEAR(F_lost, F_fold, 2e-3 * (Fb - Fa) + 1e-4);
+  EXPECT_FALSE(sb.branches.at(c.index).tension);
+  // Short of the fold nothing is lost, and the branch is the one the fine reference reaches.
+  const double Fc = F_fold - 0.05;
+  const Solution sc = solveWrench(rod, Vec3(0, 0, Fc), M);
+  const ContinuationResult c2 = followBranch(rod, start, Vec3(0, 0, Fa), M, Vec3(0, 0, Fc), M, sc);
+  EXPECT_FALSE(c2.lost);
+  const std::vector<HelixBranch> ref = fineFollow(rod, Path{M, {Fa, Fc}}, start, 4000);
+  EXPECT_NEAR(sc.branches.at(c2.index).beta, ref.back().beta, 1e-9);
+}
