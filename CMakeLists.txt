@@ -41,7 +41,11 @@ add_dependencies(helix_rod_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EX
 add_executable(helix_rod_node src/node/main.cpp)
 target_link_libraries(helix_rod_node helix_rod_ros)
 
-install(TARGETS helix_rod_core helix_rod_ros helix_rod_node
+# docs/paper_table1.md: rosrun helix_rod paper_table1 > docs/paper_table1.md
+add_executable(paper_table1 tools/paper_table1.cpp)
+target_link_libraries(paper_table1 helix_rod_core)
+
+install(TARGETS helix_rod_core helix_rod_ros helix_rod_node paper_table1
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
