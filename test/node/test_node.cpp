@@ -6,6 +6,7 @@
 #include <ros/ros.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/static_transform_broadcaster.h>
+#include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
@@ -357,6 +358,78 @@ TEST_F(NodeTest, BadWrenchKeepsLastGoodConfiguration) {
   srv.request.wrench = wrench(0, 0, 1, 0.01, 0, 0);
   ASSERT_TRUE(client_.call(srv));
   EXPECT_TRUE(srv.response.success);
+}
+
+// Each remaining bad-input case on ~wrench: Inf, a frame whose transform is too old or from the future
+// (a dynamic frame broadcast briefly, so tf2 cannot extrapolate to those times); each gets its own
+// diagnostics message, and the latched configuration, path and tube stay those of the last good load.
+TEST_F(NodeTest, BadWrenchCasesKeepLastGoodPathAndTube) {
+  tf2_ros::TransformBroadcaster tb;
+  geometry_msgs::TransformStamped t;
+  t.header.stamp = ros::Time::now();
+  t.header.frame_id = "rod_base";
+  t.child_frame_id = "moving_sensor";
+  t.transform.rotation.w = 1.0;
+  for (int i = 0; i < 5; ++i) {
+    t.header.stamp = ros::Time::now();
+    tb.sendTransform(t);
+    ros::WallDuration(0.05).sleep();
+  }
+  const ros::Time known = t.header.stamp;
+  publishGood(0.8, 0.04, 0.12);
+  helix_rod::RodConfiguration good;
+  nav_msgs::Path good_path;
+  int c0, p0, m0, d0;
+  {
+    std::lock_guard<std::mutex> l(inbox.mu);
+    good = inbox.config;
+    good_path = inbox.path;
+    c0 = inbox.configs;
+    p0 = inbox.paths;
+    m0 = inbox.markers;
+    d0 = inbox.diags;
+  }
+  auto expectDiag = [&](const geometry_msgs::WrenchStamped& w, const std::string& word) {
+    pub_.publish(w);
+    ASSERT_TRUE(waitFor([&] { return inbox.diags > d0; }, 10.0)) << "no diagnostics for " << word;
+    std::lock_guard<std::mutex> l(inbox.mu);
+    EXPECT_NE(inbox.diag.status[0].message.find(word), std::string::npos) << inbox.diag.status[0].message;
+    d0 = inbox.diags;
+  };
+  expectDiag(wrench(std::numeric_limits<double>::infinity(), 0, 1, 0, 0, 0), "Inf");
+  expectDiag(wrench(0, 0, 1, 0, -std::numeric_limits<double>::infinity(), 0), "Inf");
+  auto stamped = [&](ros::Time stamp) {
+    geometry_msgs::WrenchStamped w = wrench(0, 0, 1, 0.01, 0, 0, "moving_sensor");
+    w.header.stamp = stamp;
+    return w;
+  };
+  expectDiag(stamped(known - ros::Duration(60.0)), "moving_sensor");  // older than the tf buffer holds
+  expectDiag(stamped(known + ros::Duration(60.0)), "moving_sensor");  // newer than any transform
+  {
+    std::lock_guard<std::mutex> l(inbox.mu);
+    EXPECT_EQ(inbox.configs, c0);
+    EXPECT_EQ(inbox.paths, p0);
+    EXPECT_EQ(inbox.markers, m0);
+  }
+  // Late subscribers get the last good path and tube.
+  nav_msgs::Path late_path;
+  visualization_msgs::MarkerArray late_markers;
+  bool gp = false, gm = false;
+  ros::Subscriber sp = nh_.subscribe<nav_msgs::Path>("/helix_rod/centerline", 1, [&](const nav_msgs::Path::ConstPtr& m) {
+    late_path = *m;
+    gp = true;
+  });
+  ros::Subscriber sm = nh_.subscribe<visualization_msgs::MarkerArray>(
+      "/helix_rod/markers", 1, [&](const visualization_msgs::MarkerArray::ConstPtr& m) {
+        late_markers = *m;
+        gm = true;
+      });
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(5.0);
+  while (!(gp && gm) && ros::WallTime::now() < end) ros::WallDuration(0.01).sleep();
+  ASSERT_TRUE(gp && gm);
+  ASSERT_EQ(late_path.poses.size(), good_path.poses.size());
+  EXPECT_DOUBLE_EQ(late_path.poses.back().pose.position.x, good_path.poses.back().pose.position.x);
+  EXPECT_NE(findMarker(late_markers, "tube"), nullptr);
 }
 
 // CONSTANTS: general (elliptic) configurations from (a, l, m, p) against an independent Cosserat integration
