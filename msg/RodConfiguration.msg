@@ -24,7 +24,7 @@ float64 axial_moment    # M_par = m . k [N m]
 float64 twist_moment    # M3 = m . t [N m]
 int8 chi                # rotation sense about the axis, +-1 (0: straight)
 int8 handedness         # +1 right, -1 left, 0 undefined
-bool tension            # F cos(theta) > 0
+bool tension            # F cos(theta) > 0 (GENERAL: n . t > 0 all along the rod)
 
 # The paper's integral constants (zeta axis = axis_direction): p = 2F/A, l = M_par/A, m = M3/A,
 # a = |m_perp|^2/A^2 + p cos(theta); roots of f(g) = (a - p g)(1 - g^2) - (m - l g)^2, ascending.

@@ -80,7 +80,7 @@ RodConfiguration toConfigurationMsg(const EllipticConfiguration& cf, const std_m
   c.axial_force = cv.force;
   c.axial_moment = cv.axial_moment;
   c.twist_moment = cv.twist_moment;
-  c.tension = cv.force * cv.g1 > 0.0;
+  c.tension = cv.force * cv.g1 > 0.0 && cv.force * cv.g2 > 0.0;  // n . t > 0 all along the rod
   c.a = cv.constants.a;
   c.l = cv.constants.l;
   c.m = cv.constants.m;
