@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "helix_rod/continuation.h"
+#include "helix_rod/steepest_descent.h"
 #include "helix_rod/ros/conversions.h"
 
 namespace helix_rod {
@@ -165,6 +166,7 @@ RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
   wrench_sub_ = pnh_.subscribe("wrench", 1, &RodNode::wrenchCallback, this, ros::TransportHints().tcpNoDelay());
   axial_sub_ = pnh_.subscribe("axial_load", 1, &RodNode::axialCallback, this, ros::TransportHints().tcpNoDelay());
   solve_srv_ = pnh_.advertiseService("solve", &RodNode::solveService, this);
+  if (params_.publish_tf) tf_flush_timer_ = pnh_.createWallTimer(ros::WallDuration(1.0 / kTfMaxRate), &RodNode::flushTf, this);
   if (params_.tf_rate > 0.0 && params_.publish_tf) tf_timer_ = pnh_.createTimer(ros::Duration(1.0 / params_.tf_rate), &RodNode::tfTimer, this);
 
   ROS_INFO("helix_rod: E = %g Pa, nu = %g, d = %g m, L = %g m (A = %g N m^2, C = %g N m^2); frames %s -> %s, %s",
@@ -282,8 +284,17 @@ void RodNode::publishSolution(const HelixBranch& b, const Solution& sol, int ind
   config_pub_.publish(cfg);
 
   if (params_.publish_tf) {
+    // On change at most kTfMaxRate: a flood of wrenches must not flood /tf (every tf listener, this node's
+    // own included, buffers what it receives). A held-back update goes out from flushTf.
     fillTransforms(b, stamp);
-    tf_broadcaster_.sendTransform(transforms_);
+    const ros::WallTime now = ros::WallTime::now();
+    if ((now - last_tf_send_).toSec() >= 1.0 / kTfMaxRate) {
+      tf_broadcaster_.sendTransform(transforms_);
+      last_tf_send_ = now;
+      tf_pending_ = false;
+    } else {
+      tf_pending_ = true;
+    }
   }
   path_stale_ = markers_stale_ = true;
   if (path_pub_ && path_pub_.getNumSubscribers() > 0) publishPath();
@@ -418,6 +429,14 @@ void RodNode::fillTransforms(const HelixBranch& b, const ros::Time& stamp) {
   axis.transform.rotation.w = q.w();
 }
 
+void RodNode::flushTf(const ros::WallTimerEvent&) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!tf_pending_ || transforms_.empty()) return;
+  tf_broadcaster_.sendTransform(transforms_);
+  last_tf_send_ = ros::WallTime::now();
+  tf_pending_ = false;
+}
+
 void RodNode::tfTimer(const ros::TimerEvent&) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (transforms_.empty()) return;
@@ -478,15 +497,31 @@ bool RodNode::solveService(SolveRod::Request& req, SolveRod::Response& res) {
     return solveConstantsRequest(req, rod, rp, header, t0, res) || fail(res.message);
   }
 
-  if (method == "steepest_descent") return fail("method 'steepest_descent' is not available yet in this build");
   Solution sol;
-  if (req.mode == SolveRod::Request::WRENCH) {
-    Vec3 f, m;
-    std::string err;
-    if (!toBaseFrame(req.wrench, &f, &m, &err)) return fail(err);
-    sol = solveWrench(rod, f, m);
-  } else if (req.mode == SolveRod::Request::AXIAL) {
-    sol = solveAxial(rod, req.axial_force, req.axial_moment, req.twist_moment);
+  int iterations = 0;
+  const bool descent = method == "steepest_descent";
+  if (req.mode == SolveRod::Request::WRENCH || req.mode == SolveRod::Request::AXIAL) {
+    SteepestDescentResult sd;
+    if (req.mode == SolveRod::Request::WRENCH) {
+      Vec3 f, m;
+      std::string err;
+      if (!toBaseFrame(req.wrench, &f, &m, &err)) return fail(err);
+      if (descent)
+        sd = steepestDescentWrench(rod, f, m);
+      else
+        sol = solveWrench(rod, f, m);
+    } else if (descent) {
+      sd = steepestDescentAxial(rod, req.axial_force, req.axial_moment, req.twist_moment);
+    } else {
+      sol = solveAxial(rod, req.axial_force, req.axial_moment, req.twist_moment);
+    }
+    if (descent) {
+      if (!sd.converged)
+        return fail("steepest_descent did not converge (" + std::to_string(sd.iterations) + " iterations): " +
+                    sd.message);
+      sol = sd.solution();
+      iterations = sd.iterations;
+    }
   } else {
     return fail("unknown mode " + std::to_string(req.mode) + ": valid modes are 0 (WRENCH), 1 (AXIAL), 2 (CONSTANTS)");
   }
@@ -501,6 +536,8 @@ bool RodNode::solveService(SolveRod::Request& req, SolveRod::Response& res) {
     c.branch_count = sol.branches.size();
     c.solve_time = sol.solve_time;
     c.message = sol.message;
+    c.method = method;
+    c.iterations = static_cast<uint32_t>(iterations);
     res.branches.push_back(c);
   }
   res.configuration = res.branches[idx];

@@ -496,6 +496,55 @@ TEST_F(NodeTest, ServiceConstantsOfAHelixGiveTheHelix) {
   EXPECT_LT(cosseratDeviation(c.response.configuration, c.response.centerline, 3.89e9, 0.25, 0.005), 1e-9);
 }
 
+// The paper's steepest descent (method "steepest_descent") and the closed form ("direct") agree: the descent's
+// branch equals the direct branch of the same beta, for wrench and axial requests.
+TEST_F(NodeTest, ServiceMethodsAgree) {
+  std::vector<helix_rod::SolveRod> reqs;
+  auto addWrench = [&](double fx, double fy, double fz, double mx, double my, double mz) {
+    helix_rod::SolveRod s;
+    s.request.mode = helix_rod::SolveRod::Request::WRENCH;
+    s.request.wrench = wrench(fx, fy, fz, mx, my, mz);
+    reqs.push_back(s);
+  };
+  addWrench(0, 0, 20.0, 6.0, 0, 0);
+  addWrench(0.1, -0.05, 0.3, 0.03, 0.02, -0.2);
+  addWrench(0, 0, 47.5, 0.2375, 0, 23.434974);
+  addWrench(0, 0, -5.0, 0.05, 0, 0.5);
+  for (double F : {0.5, -0.5, 2.0}) {
+    helix_rod::SolveRod s;
+    s.request.mode = helix_rod::SolveRod::Request::AXIAL;
+    s.request.axial_force = F;
+    s.request.axial_moment = 0.3;
+    s.request.twist_moment = 0.2;
+    reqs.push_back(s);
+  }
+  for (auto& direct : reqs) {
+    helix_rod::SolveRod sd = direct;
+    sd.request.method = "steepest_descent";
+    direct.request.method = "direct";
+    ASSERT_TRUE(client_.call(direct));
+    ASSERT_TRUE(client_.call(sd));
+    ASSERT_TRUE(direct.response.success) << direct.response.message;
+    ASSERT_TRUE(sd.response.success) << sd.response.message;
+    const auto& c = sd.response.configuration;
+    EXPECT_EQ(c.method, "steepest_descent");
+    EXPECT_GT(c.iterations, 0u);
+    EXPECT_EQ(direct.response.configuration.method, "direct");
+    EXPECT_EQ(direct.response.configuration.iterations, 0u);
+    const helix_rod::RodConfiguration* match = nullptr;
+    for (const auto& b : direct.response.branches)
+      if (!match || std::fabs(b.beta - c.beta) < std::fabs(match->beta - c.beta)) match = &b;
+    ASSERT_NE(match, nullptr);
+    const double L = c.length;
+    EXPECT_NEAR(c.beta, match->beta, 1e-9);
+    EXPECT_NEAR(c.radius, match->radius, 1e-9 * match->radius);
+    EXPECT_NEAR(c.twist_rate, match->twist_rate, 1e-9 * (std::fabs(match->twist_rate) + 1.0 / L));
+    EXPECT_NEAR((vec(c.tip_pose.position) - vec(match->tip_pose.position)).norm(), 0.0, 1e-9 * L);
+    EXPECT_NEAR(c.a, match->a, 1e-9 * (std::fabs(match->a) + std::fabs(match->p)));
+    EXPECT_NEAR(c.m, match->m, 1e-9 * (std::fabs(match->m) + std::fabs(match->l) + 1.0 / L));
+  }
+}
+
 TEST_F(NodeTest, ServiceRejectsBadConstantsAndMethods) {
   helix_rod::SolveRod srv;
   srv.request.mode = helix_rod::SolveRod::Request::CONSTANTS;
@@ -509,6 +558,9 @@ TEST_F(NodeTest, ServiceRejectsBadConstantsAndMethods) {
   srv.request.p = 1.0;
   srv.request.method = "steepest_descent";
   expectRejected(client_, srv, "does not apply");
+  srv.request.mode = helix_rod::SolveRod::Request::WRENCH;
+  srv.request.wrench = wrench(0, 0, 0, 0, 0, 0.1);  // F = 0: the descent's p = 0 is degenerate
+  expectRejected(client_, srv, "steepest_descent");
   srv.request.mode = helix_rod::SolveRod::Request::WRENCH;
   srv.request.wrench = wrench(0, 0, 1, 0.01, 0, 0);
   srv.request.method = "newton";

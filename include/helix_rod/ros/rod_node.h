@@ -69,6 +69,8 @@ class RodNode {
   void wrenchCallback(const geometry_msgs::WrenchStamped::ConstPtr& msg);
   bool solveService(SolveRod::Request& req, SolveRod::Response& res);
   void tfTimer(const ros::TimerEvent&);
+  void flushTf(const ros::WallTimerEvent&);
+  static constexpr double kTfMaxRate = 100.0;  ///< [Hz] cap on tf updates sent on change
 
   bool solveConstantsRequest(const SolveRod::Request& req, const Rod& rod, const core::RodParameters& rp,
                              const std_msgs::Header& header, std::chrono::steady_clock::time_point t0,
@@ -95,6 +97,9 @@ class RodNode {
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
+  ros::WallTimer tf_flush_timer_;
+  ros::WallTime last_tf_send_;
+  bool tf_pending_ = false;
   ros::Subscriber wrench_sub_, axial_sub_;
   ros::Publisher config_pub_, path_pub_, marker_pub_, diag_pub_;
   ros::ServiceServer solve_srv_;
