@@ -55,8 +55,18 @@ build_workspace() {
   ln -sfn "$HELIX_ROD_SRC" "$HELIX_ROD_WS/src/helix_rod"
   # Python tests see generated messages only if this exists before the first configure.
   mkdir -p "$HELIX_ROD_WS/devel/lib/python3/dist-packages"
-  log "building in $HELIX_ROD_WS"
-  (cd "$HELIX_ROD_WS" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DCMAKE_BUILD_TYPE=Release "$@")
+  local flags=(-DCMAKE_BUILD_TYPE=Release)
+  if [ -n "${HELIX_ROD_SANITIZE:-}" ]; then
+    # e.g. HELIX_ROD_SANITIZE=address,undefined: the core, the node and every test binary instrumented.
+    local f="-fsanitize=${HELIX_ROD_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all"
+    flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS=$f" "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${HELIX_ROD_SANITIZE}"
+      "-DCMAKE_SHARED_LINKER_FLAGS=-fsanitize=${HELIX_ROD_SANITIZE}")
+    # ROS keeps singletons alive until exit: leak reports there are not ours. Any other finding aborts.
+    export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1}"
+    export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+  fi
+  log "building in $HELIX_ROD_WS ${HELIX_ROD_SANITIZE:+(sanitizers: $HELIX_ROD_SANITIZE)}"
+  (cd "$HELIX_ROD_WS" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 "${flags[@]}" "$@")
 }
 
 source_workspace() {
