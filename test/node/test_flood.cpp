@@ -241,7 +241,9 @@ TEST(Flood, NodeStaysResponsiveKeepsNewestAndDoesNotGrow) {
   EXPECT_GE(achieved, 2000.0) << "the publisher did not manage a flood";
   // Responsive: every call answered, the typical round trip within a generous factor of idle.
   EXPECT_EQ(busy_failures, 0);
-  if (call_during_flood) EXPECT_GE(busy.size(), 50u);
+  if (call_during_flood) {
+    EXPECT_GE(busy.size(), 50u);
+  }
   if (call_during_flood) {
     EXPECT_LE(busy50, rtt_factor * idle50 + rtt_floor);
     EXPECT_LE(load_util::quantile(busy, 1.0), 1.0) << "a call took more than a second";
@@ -255,8 +257,14 @@ TEST(Flood, NodeStaysResponsiveKeepsNewestAndDoesNotGrow) {
   EXPECT_NEAR(latched->axial_force, fr.last_fz, 1e-9 * fr.last_fz);
   EXPECT_EQ(latched->status, helix_rod::RodConfiguration::OK);
   EXPECT_LT(processed, fr.sent + 1);
-  // No growth.
+  // No growth. Under AddressSanitizer (the CI's sanitizer job) freed memory is held in ASan's quarantine (up
+  // to 256 MB), so the resident size says nothing there; the optimised build checks it.
+#if defined(__SANITIZE_ADDRESS__)
+  std::printf("[flood] VmRSS growth %ld kB not checked: built with AddressSanitizer\n",
+              static_cast<long>(rss_end - rss_warm));
+#else
   EXPECT_LE(rss_end - rss_warm, rss_growth_kb);
+#endif
 }
 
 }  // namespace
