@@ -13,13 +13,38 @@ void sampleCenterline(const HelixBranch& b, std::size_t n, std::vector<Centerlin
   n = std::max<std::size_t>(n, 2);
   out->resize(n);
   const double L = b.length;
+  // The frame at s is the tip frame turned about the axis k by phi = omega (s - L) (frameAt: e_rho, e_psi and the
+  // tangent all rotate about k), so one sincos of phi/2 per sample gives both the quaternion
+  // (cos(phi/2), sin(phi/2) k) * q_tip and the position, r(s) - r(L) = ds c k + R ((cos phi - 1) e_rho + sin phi e_psi)
+  // with cos phi - 1 = -2 sin^2(phi/2) (as positionAt) and sin phi = 2 sin(phi/2) cos(phi/2).
+  const Vec3& k = b.axis_direction;
+  const Vec3 e_rho = b.e_rho_tip, e_psi = b.e_psi_tip;
+  const Vec3 ck = b.cos_beta * k;
+  const double R = b.radius;
+  const bool curved = R > 0.0 && b.omega != 0.0;
+  Quat q_tip(frameAt(b, L));
+  q_tip.normalize();
+  const Vec3 tip = b.tip_pose.position;
   for (std::size_t i = 0; i < n; ++i) {
     // Exact endpoints: s = 0 and s = L.
     const double s = (i + 1 == n) ? L : L * static_cast<double>(i) / static_cast<double>(n - 1);
+    const double ds = s - L;
     CenterlineSample& c = (*out)[i];
     c.s = s;
-    c.position = (i == 0) ? Vec3::Zero() : positionAt(b, s);
-    c.orientation = Quat(frameAt(b, s));
+    if (!curved) {
+      c.position = (i == 0) ? Vec3::Zero() : Vec3(ds * ck + tip);
+      c.orientation = q_tip;
+      continue;
+    }
+    const double half = 0.5 * b.omega * ds;
+    const double sh = std::sin(half), ch = std::cos(half);
+    if (i == 0) {
+      c.position = Vec3::Zero();
+    } else {
+      c.position = ds * ck + R * ((-2.0 * sh * sh) * e_rho + (2.0 * sh * ch) * e_psi) + tip;
+    }
+    const Quat qk(ch, sh * k.x(), sh * k.y(), sh * k.z());
+    c.orientation = qk * q_tip;
   }
 }
 
@@ -47,35 +72,58 @@ void buildTube(const std::vector<CenterlineSample>& samples, double radius, int 
   vertices->clear();
   if (normals) normals->clear();
   if (samples.size() < 2 || sides < 3) return;
-  std::vector<double> ca(sides + 1), sa(sides + 1);
-  for (int j = 0; j <= sides; ++j) {
-    const double a = 2.0 * kPi * j / sides;
+  const std::size_t m = static_cast<std::size_t>(sides);
+  // Scratch reused between calls (per thread): allocating it afresh each call can make the heap shrink and grow
+  // again, page faults included, and it is only a sixth of the size of the output the caller keeps anyway.
+  thread_local std::vector<double> ca, sa;
+  ca.resize(m);
+  sa.resize(m);
+  for (std::size_t j = 0; j < m; ++j) {
+    const double a = 2.0 * kPi * static_cast<double>(j) / sides;
     ca[j] = std::cos(a);
     sa[j] = std::sin(a);
   }
   const std::size_t n = samples.size();
-  // Ring directions of every sample.
-  std::vector<Vec3> ringDir((n) * (sides + 1));
+  // Ring directions and ring points of every sample, computed once (each is used by six triangle corners);
+  // j = sides is the seam, the same point as j = 0.
+  thread_local std::vector<Vec3> ringDir, ringPos;
+  ringDir.resize(n * m);
+  ringPos.resize(n * m);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Matrix3d D = samples[i].orientation.toRotationMatrix();
-    for (int j = 0; j <= sides; ++j) ringDir[i * (sides + 1) + j] = ca[j] * D.col(1) + sa[j] * D.col(2);
+    const Vec3 y = D.col(1), z = D.col(2), p = samples[i].position;
+    for (std::size_t j = 0; j < m; ++j) {
+      const Vec3 d = ca[j] * y + sa[j] * z;
+      ringDir[i * m + j] = d;
+      ringPos[i * m + j] = p + radius * d;
+    }
   }
-  vertices->reserve((n - 1) * sides * 6);
-  if (normals) normals->reserve((n - 1) * sides * 6);
-  auto put = [&](std::size_t i, int j) {
-    const Vec3& d = ringDir[i * (sides + 1) + j];
-    vertices->push_back(samples[i].position + radius * d);
-    if (normals) normals->push_back(d);
-  };
+  const std::size_t total = (n - 1) * m * 6;
+  vertices->resize(total);
+  if (normals) normals->resize(total);
+  Vec3* v = vertices->data();
+  Vec3* nv = normals ? normals->data() : nullptr;
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    for (int j = 0; j < sides; ++j) {
+    for (std::size_t j = 0; j < m; ++j) {
       // Quad (i,j) (i,j+1) (i+1,j+1) (i+1,j): counter-clockwise seen from outside for a right-handed (t, y, z) frame.
-      put(i, j);
-      put(i, j + 1);
-      put(i + 1, j + 1);
-      put(i, j);
-      put(i + 1, j + 1);
-      put(i + 1, j);
+      const std::size_t j1 = (j + 1 == m) ? 0 : j + 1;
+      const std::size_t a = i * m + j, b = i * m + j1, c = (i + 1) * m + j1, d = (i + 1) * m + j;
+      v[0] = ringPos[a];
+      v[1] = ringPos[b];
+      v[2] = ringPos[c];
+      v[3] = ringPos[a];
+      v[4] = ringPos[c];
+      v[5] = ringPos[d];
+      v += 6;
+      if (nv) {
+        nv[0] = ringDir[a];
+        nv[1] = ringDir[b];
+        nv[2] = ringDir[c];
+        nv[3] = ringDir[a];
+        nv[4] = ringDir[c];
+        nv[5] = ringDir[d];
+        nv += 6;
+      }
     }
   }
 }
