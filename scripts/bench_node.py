@@ -485,11 +485,11 @@ def write_report(a, R, tf_cmp, cpu, nproc, load0, load1):
     md += ["| %s | %s |" % (k, v) for k, v in rows]
     if tf_lines:
         md += ["", "## Flood with and without tf", "",
-               "A fresh node under a 12 s flood, `publish_tf` true (default) and false: the node broadcasts "
-               "the tip and axis transforms for every solved wrench, and its own `tf2_ros::TransformListener` "
-               "(used for wrench frames) receives and buffers them for the tf2 default of 10 s, so its memory "
-               "grows with the solve rate until that cache is full, and it spends CPU on its own /tf. Every other "
-               "tf listener in the system (rviz) gets the same kHz stream.", "",
+               "A fresh node under a 12 s flood, `publish_tf` true (default) and false. The node sends the tip "
+               "and axis transforms on change at most 100 times a second (before that cap it sent them for every "
+               "solved wrench: its own `tf2_ros::TransformListener` buffered the kHz stream for tf2's 10 s and "
+               "the node grew by 5-12 MB in a flood, as did every other tf listener such as rviz). What remains "
+               "is the CPU of sending at 100 Hz.", "",
                "| node | VmRSS growth in the flood | CPU share in the flood | flood rate | wrenches solved | "
                "CPU per 1000 wrenches at 1 kHz, no subscribers [ms] |", "|---|---|---|---|---|---|"]
         md += tf_lines
