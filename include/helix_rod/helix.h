@@ -87,6 +87,11 @@ struct HelixBranch {
   double energy = 0.0;         ///< elastic energy L/2 (A kappa^2 + C u3^2) [J]
   double residual = 0.0;       ///< max relative error of equations (1), (2), (4)
   double length = 0.0;         ///< L [m] used to build this branch
+  /// Condition estimate (>= 1, docs/stability.md): the branch's angles, radius, twist rate and tip position,
+  /// each relative to its natural scale, are within condition * 2^-52 of the exact solution for these double
+  /// inputs. About 1 for well-conditioned loads; large near folds (coinciding branches), where beta is only
+  /// determined to ~sqrt(eps), and near the flat ring / straight limits of the axial problem.
+  double condition = 1.0;
 };
 
 /// Result of an equilibrium solve: every branch, ascending beta.

@@ -22,6 +22,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTiny = 1e-90;
 // Beyond this |u| on a homoclinic orbit (k = 1) sn^2 = tanh^2 = 1 to double precision.
 constexpr double kHomoclinicCut = 40.0;
+// Largest |lambda s| evaluated: the phase u = lambda s keeps ~1 digit per period below this.
+constexpr double kMaxPhase = 1e15;
 
 inline double sqr(double x) { return x * x; }
 inline double sgn(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
@@ -70,21 +72,62 @@ double bracketRoot(const EllipticConstants& c, double lo, double hi) {
   return x;
 }
 
-/// GSL Carlson forms with the error handler bypassed by argument checks (arguments are validated by callers).
+/// GSL Carlson forms with the error handler bypassed by argument checks: GSL reports a domain error (and its
+/// default handler aborts the process) for arguments outside [lolim, uplim], and loops to "too many iterations"
+/// on NaN. Arguments are scaled by a power of two (exact; the forms are homogeneous) when they are far from 1,
+/// and anything GSL would refuse returns NaN instead, which every caller turns into ok = false with a message.
+bool carlsonArgsOk(std::initializer_list<double> args) {
+  for (double a : args)
+    if (!(a >= 0.0 && std::isfinite(a))) return false;
+  return true;
+}
+/// Power-of-two scale 2^e with max(args) * 2^-e in [0.5, 1), or e = 0 when the arguments are moderate.
+int carlsonScale(std::initializer_list<double> args) {
+  double mx = 0.0;
+  for (double a : args) mx = std::max(mx, a);
+  if (!(mx > 1e-60 && mx < 1e60)) {
+    int e = 0;
+    std::frexp(mx, &e);
+    return mx > 0.0 ? e : 0;
+  }
+  return 0;
+}
+/// v * 2^(-k e / 2), exactly up to one rounding of 1/sqrt(2).
+double unscale(double v, int e, int k) {
+  const int h = k * e;
+  const int q = (h >= 0) ? h / 2 : -((1 - h) / 2);  // floor(h / 2)
+  v = std::ldexp(v, -q);
+  return (h - 2 * q) ? v * 0.70710678118654752440 : v;
+}
 double RF(double x, double y, double z) {
+  if (!carlsonArgsOk({x, y, z})) return std::nan("");
+  const int e = carlsonScale({x, y, z});
+  x = std::ldexp(x, -e), y = std::ldexp(y, -e), z = std::ldexp(z, -e);
+  const double lolim = 5.0 * std::numeric_limits<double>::min();
+  if (x + y < lolim || x + z < lolim || y + z < lolim) return std::nan("");
   gsl_sf_result r;
   if (gsl_sf_ellint_RF_e(x, y, z, GSL_PREC_DOUBLE, &r) != GSL_SUCCESS) return std::nan("");
-  return r.val;
+  return unscale(r.val, e, 1);  // R_F(l x) = R_F(x) / sqrt(l)
 }
 double RD(double x, double y, double z) {
+  if (!carlsonArgsOk({x, y, z})) return std::nan("");
+  const int e = carlsonScale({x, y, z});
+  x = std::ldexp(x, -e), y = std::ldexp(y, -e), z = std::ldexp(z, -e);
+  const double lolim = 2.0 / std::pow(std::numeric_limits<double>::max(), 2.0 / 3.0);
+  if (x + y < lolim || z < lolim) return std::nan("");
   gsl_sf_result r;
   if (gsl_sf_ellint_RD_e(x, y, z, GSL_PREC_DOUBLE, &r) != GSL_SUCCESS) return std::nan("");
-  return r.val;
+  return unscale(r.val, e, 3);  // R_D(l x) = R_D(x) / l^1.5
 }
 double RJ(double x, double y, double z, double p) {
+  if (!carlsonArgsOk({x, y, z, p})) return std::nan("");
+  const int e = carlsonScale({x, y, z, p});
+  x = std::ldexp(x, -e), y = std::ldexp(y, -e), z = std::ldexp(z, -e), p = std::ldexp(p, -e);
+  const double lolim = std::cbrt(5.0 * std::numeric_limits<double>::min());
+  if (x + y < lolim || x + z < lolim || y + z < lolim || p < lolim) return std::nan("");
   gsl_sf_result r;
   if (gsl_sf_ellint_RJ_e(x, y, z, p, GSL_PREC_DOUBLE, &r) != GSL_SUCCESS) return std::nan("");
-  return r.val;
+  return unscale(r.val, e, 3);  // R_J(l x) = R_J(x) / l^1.5
 }
 
 EllipticCurve fail(EllipticCurve c, const std::string& why) {
@@ -125,6 +168,14 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
     return fail(cv, "invalid stiffness: A and C must be finite and > 0");
   if (c.p == 0.0)
     return fail(cv, "p = 0 (no axial force): the elliptic solution needs a force along the zeta axis; " + fmt(c));
+  // Range: every product of f (a p, l^2, m^2, (a + l^2)^2, ...) must stay finite and normal, and the fuzzer found
+  // NaN orientations for |p| ~ 1e-67. Any physical rod is far inside (|l|, |m| ~ 1e-19..1e35 1/m, |p| ~
+  // 1e-16..1e38 1/m^2, A ~ 5e-32..5e6 N m^2 over docs/stability.md's range).
+  auto inRange = [](double x, double lim) { return x == 0.0 || (std::fabs(x) <= lim && std::fabs(x) >= 1.0 / lim); };
+  if (!(inRange(c.l, 1e50) && inRange(c.m, 1e50) && inRange(c.p, 1e50) && inRange(c.a, 1e100) &&
+        inRange(k.A, 1e50) && inRange(k.C, 1e50)))
+    return fail(cv, "constants or stiffnesses out of the supported range (|l|, |m|, |p| in [1e-50, 1e50], |a| in "
+                    "[1e-100, 1e100], A, C in [1e-50, 1e50]): " + fmt(c));
   const double p = c.p, a = c.a, l = c.l, m = c.m;
   const double e = p > 0.0 ? 1.0 : -1.0;  // the end of [-1, 1] beyond which g3 lies
 
@@ -302,20 +353,29 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
   if (!(std::isfinite(cv.c_psi) && std::isfinite(cv.lambda) && !std::isnan(cv.K) && !std::isnan(cv.d_half) &&
         std::isfinite(cv.pi_psi_half) && std::isfinite(cv.pi_plus_half) && std::isfinite(cv.pi_minus_half)))
     return fail(cv, "elliptic integrals out of range for " + fmt(c));
+  // Every other field finite (K and period are +inf only at k = 1, by design): constants or stiffnesses far
+  // outside double range (e.g. p ~ 1e-300, A subnormal) overflow rho, u3, ...: refuse them with a message.
+  for (double x : {cv.k2, cv.kp2, cv.lambda, cv.rho_max, cv.rho_min, cv.force, cv.axial_moment, cv.twist_moment,
+                   cv.twist_rate, cv.g1, cv.g2, cv.g3, cv.n_psi, cv.n_plus, cv.n_minus, cv.c_psi, cv.d_half,
+                   cv.apg1, cv.apg2, cv.phi0})
+    if (!std::isfinite(x)) return fail(cv, "constants out of double range for " + fmt(c));
   cv.ok = true;
   return cv;
 }
 
 EllipticPoint evaluateAt(const EllipticCurve& cv, double s) {
   EllipticPoint pt;
+  if (!cv.ok || !std::isfinite(s)) return pt;  // zeros, never NaN
   pt.s = s;
-  if (!cv.ok) return pt;
   const EllipticConstants& c = cv.constants;
   const double p = c.p, l = c.l, m = c.m;
   const double g1 = cv.g1, dg = cv.dg;
   const double om1 = cv.om1, op1 = cv.op1, om2 = cv.om2, op2 = cv.op2;
   const double lam = cv.lambda;
   const double u = lam * s;
+  // Beyond ~1e15 periods (radians of u) the phase has no digits left: zeros, never NaN (solveConstants refuses
+  // such lengths with a message).
+  if (!(std::fabs(u) <= kMaxPhase)) return EllipticPoint{};
 
   // Half-period reduction: u = 2K j + r, r in [-K, K] (std::remainder is exact).
   double r = u, j = 0.0, extra = 0.0;  // extra: |u| beyond the homoclinic cut, where sn^2 = 1
@@ -363,7 +423,9 @@ EllipticPoint evaluateAt(const EllipticCurve& cv, double s) {
   } else {
     double tail = 2.0 * j * cv.pi_psi_half;
     if (cv.n_psi != 0.0) tail += piTail(cv.n_psi, sn, cn2, dn2, apg / apg1);
-    tail += extra * (cv.n_psi / (1.0 - cv.n_psi));  // homoclinic: 1/(1 - n) - 1 per unit u
+    // Homoclinic: 1/(1 - n) - 1 per unit u, with 1 - n = (a - p g2)/(a - p g1) from the roots: n itself rounds
+    // to 1 as the curve nears the axis, and 1 - n_psi would then be 0 (0 * inf = NaN even when extra = 0).
+    if (extra != 0.0) tail += extra * (cv.n_psi / (cv.apg2 / apg1));
     pt.psi = (0.5 * l + cv.c_psi) * s + cv.c_psi / lam * tail;
   }
 
@@ -372,7 +434,7 @@ EllipticPoint evaluateAt(const EllipticCurve& cv, double s) {
   if (om1 > kTiny) {
     if (om2 > kTiny * om1) {
       double t = 2.0 * j * cv.pi_plus_half + piTail(cv.n_plus, sn, cn2, dn2, om / om1);
-      t += extra * (cv.n_plus / (1.0 - cv.n_plus));
+      if (extra != 0.0) t += extra * (cv.n_plus / (om2 / om1));  // 1 - n_plus = (1 - g2)/(1 - g1)
       Jp = (u + t) / (lam * om1);
     } else {
       Jp = 0.0;  // l = m: the tangent passes through +z, phi jumps by pi there
@@ -382,7 +444,7 @@ EllipticPoint evaluateAt(const EllipticCurve& cv, double s) {
   if (op1 > kTiny) {
     if (op2 > kTiny * op1) {
       double t = 2.0 * j * cv.pi_minus_half + piTail(cv.n_minus, sn, cn2, dn2, op / op1);
-      t += extra * (cv.n_minus / (1.0 - cv.n_minus));
+      if (extra != 0.0) t += extra * (cv.n_minus / (op2 / op1));  // 1 - n_minus = (1 + g2)/(1 + g1)
       Jm = (u + t) / (lam * op1);
     } else {
       Jm = 0.0;  // l = -m: the tangent passes through -z
@@ -424,6 +486,11 @@ EllipticConfiguration solveConstants(const Stiffness& k, double L, const Ellipti
     out.message = out.curve.message;
     return out;
   }
+  if (!(out.curve.lambda * L <= kMaxPhase)) {
+    out.curve = EllipticCurve{};
+    out.message = "length beyond double resolution of the phase (lambda L > 1e15)";
+    return out;
+  }
   const EllipticCurve& cv = out.curve;
   out.length = L;
   out.roots = cv.roots;
@@ -441,6 +508,7 @@ EllipticConfiguration solveConstants(const Stiffness& k, double L, const Ellipti
   double res = 0.0;
   const double sp = c.p > 0.0 ? 1.0 : -1.0;
   EllipticPoint pt;
+  bool nonfinite = false;
   for (std::size_t i = 0; i < n; ++i) {
     const double s = (i + 1 == n) ? L : L * static_cast<double>(i) / static_cast<double>(n - 1);
     pt = evaluateAt(cv, s);
@@ -464,7 +532,24 @@ EllipticConfiguration solveConstants(const Stiffness& k, double L, const Ellipti
       const Vec3 tq = pt.orientation * Vec3::UnitX();
       r2 = std::max((tc - pt.tangent).norm(), (tq - pt.tangent).norm());
     }
+    // A non-finite sample (std::max alone would drop a NaN from the residual) fails the whole configuration.
+    const bool finite = pt.position.allFinite() && pt.orientation.coeffs().allFinite() && std::isfinite(pt.psi) &&
+                        std::isfinite(pt.theta) && std::isfinite(pt.rho) && std::isfinite(pt.zeta) &&
+                        std::isfinite(r1) && std::isfinite(r2);
+    if (!finite) {
+      nonfinite = true;
+      out.position[i] = Vec3::Zero();
+      out.orientation[i] = Quat::Identity();
+      out.theta[i] = out.rho[i] = out.psi[i] = out.zeta[i] = 0.0;
+      continue;
+    }
     res = std::max({res, r1, r2});
+  }
+  if (nonfinite) {
+    out.ok = false;
+    out.message = "non-finite sample of the closed form (please report the constants): " + fmt(c);
+    out.residual = 0.0;
+    return out;
   }
   out.residual = res;
   out.axis_point = Vec3(-cv.rho_max, 0.0, 0.0);

@@ -348,7 +348,16 @@ void checkIdentities(const Rod& rod, const HelixBranch& b, const Vec3& force, co
   const double F = force.norm();
   const Vec3 k = force / F;
   const double Mpar = torque.dot(k);
-  const Vec3 Mperp = torque - Mpar * k;
+  // M_perp = (F x M) x F / F^2 with F x M formed exactly (fma): torque - Mpar k cancels as M_perp -> 0, with a
+  // relative error eps |M| / |M_perp| (2e-10 in tiny_radius), far above what the solver achieves.
+  auto dop = [](LD a, LD b, LD c, LD d) {
+    const LD w = c * d;
+    return std::fma(a, b, -w) + std::fma(-c, d, w);
+  };
+  const Eigen::Matrix<LD, 3, 1> fl = force.cast<LD>(), ml = torque.cast<LD>();
+  const Eigen::Matrix<LD, 3, 1> fxm(dop(fl.y(), ml.z(), fl.z(), ml.y()), dop(fl.z(), ml.x(), fl.x(), ml.z()),
+                                    dop(fl.x(), ml.y(), fl.y(), ml.x()));
+  const Vec3 Mperp = (fxm.cross(fl) / fl.squaredNorm()).cast<double>();
   const double R = Mperp.norm() / F;  // §4
   const Vec3 e_psi = Mperp / Mperp.norm();
   const Vec3 e_rho = -(k.cross(Mperp)) / Mperp.norm();
