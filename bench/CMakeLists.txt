@@ -1,0 +1,61 @@
+# Error-vs-runtime report (issue 4) and micro-benchmarks of the ROS-free core.
+#
+# Included by the package's root CMakeLists.txt (catkin), where the target helix_rod_core already exists; the
+# executables then land in devel/lib/helix_rod (rosrun helix_rod error_vs_runtime) and are installed to
+# ${CATKIN_PACKAGE_BIN_DESTINATION}.
+#
+# Also works on its own, building the core from ../src/core (development, no ROS):
+#   cmake -S bench -B /tmp/build_bench && cmake --build /tmp/build_bench -j2
+#   /tmp/build_bench/error_vs_runtime --quick --out /tmp/perf
+cmake_minimum_required(VERSION 3.10)
+
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  project(helix_rod_bench CXX)
+  set(CMAKE_CXX_STANDARD 17)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  if(NOT CMAKE_BUILD_TYPE)
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
+endif()
+
+if(NOT TARGET helix_rod_core)
+  find_package(Eigen3 REQUIRED)
+  find_package(GSL REQUIRED)
+  get_filename_component(HELIX_ROD_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
+  file(GLOB HELIX_ROD_BENCH_CORE_SOURCES CONFIGURE_DEPENDS ${HELIX_ROD_ROOT}/src/core/*.cpp)
+  add_library(helix_rod_core STATIC ${HELIX_ROD_BENCH_CORE_SOURCES})
+  target_include_directories(helix_rod_core PUBLIC ${HELIX_ROD_ROOT}/include)
+  target_include_directories(helix_rod_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR})
+  target_link_libraries(helix_rod_core GSL::gsl GSL::gslcblas)
+endif()
+
+if(DEFINED CATKIN_PACKAGE_BIN_DESTINATION)
+  set(HELIX_ROD_BENCH_BIN_DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+else()
+  set(HELIX_ROD_BENCH_BIN_DESTINATION bin)
+endif()
+
+# The timings are only meaningful optimised: force -O2 on these targets even in a Debug build tree.
+set(HELIX_ROD_BENCH_OPT $<$<OR:$<CONFIG:Debug>,$<CONFIG:>>:-O2>)
+
+add_executable(error_vs_runtime error_vs_runtime.cpp)
+target_link_libraries(error_vs_runtime helix_rod_core)
+target_compile_options(error_vs_runtime PRIVATE ${HELIX_ROD_BENCH_OPT})
+install(TARGETS error_vs_runtime RUNTIME DESTINATION ${HELIX_ROD_BENCH_BIN_DESTINATION})
+
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(bench_core bench_core.cpp)
+  target_link_libraries(bench_core helix_rod_core benchmark::benchmark)
+  target_compile_options(bench_core PRIVATE ${HELIX_ROD_BENCH_OPT})
+  install(TARGETS bench_core RUNTIME DESTINATION ${HELIX_ROD_BENCH_BIN_DESTINATION})
+else()
+  message(STATUS "helix_rod: Google Benchmark (libbenchmark-dev) not found, bench_core is not built")
+endif()
+
+# Generator of docs/stability.md (issue: numerical stability): the regimes of test/core/stability_regimes.h.
+#   scripts/make_stability_doc.sh   (or: stability_table --fuzz-log /tmp/helix_rod_fuzz/fuzz.log --out docs/stability.md)
+add_executable(stability_table stability_table.cpp)
+target_include_directories(stability_table PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../test/core)
+target_link_libraries(stability_table helix_rod_core)
+target_compile_options(stability_table PRIVATE ${HELIX_ROD_BENCH_OPT})

@@ -1,0 +1,209 @@
+// Google Benchmark micro-benchmarks of the core entry points. After the usual output, a table of ratios to the
+// baseline solveWrench/paper measured in the same run (and to a fixed machine reference, 64 std::sin calls).
+//
+//   bench_core [--benchmark_filter=REGEX] [--benchmark_repetitions=N] [--benchmark_min_time=SECONDS] ...
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "bench_common.h"
+#include "helix_rod/centerline.h"
+#include "helix_rod/cosserat.h"
+#include "helix_rod/discrete_rod.h"
+#include "helix_rod/helix.h"
+
+using namespace helix_rod;
+using namespace helix_rod::bench;
+
+namespace {
+
+const char* kBaseline = "solveWrench/paper";
+const char* kMachine = "reference/64_sin";
+
+struct Prepared {
+  LoadCase lc;
+  Rod rod;
+  HelixBranch branch;
+};
+
+const Prepared& prepared(const std::string& id) {
+  static std::map<std::string, Prepared> cache;
+  auto it = cache.find(id);
+  if (it != cache.end()) return it->second;
+  for (const LoadCase& lc : standardCases())
+    if (lc.id == id) {
+      Prepared p;
+      p.lc = lc;
+      p.rod = Rod::fromParameters(lc.params);
+      const Solution s = solveWrench(p.rod, lc.force, lc.torque);
+      p.branch = s.branches.at(nearestBranch(s, lc.target_beta));
+      return cache.emplace(id, p).first->second;
+    }
+  std::fprintf(stderr, "unknown load %s\n", id.c_str());
+  std::abort();
+}
+
+void referenceSin(benchmark::State& st) {
+  double x = 0.1;
+  for (auto _ : st) {
+    double acc = 0.0;
+    for (int i = 0; i < 64; ++i) acc += std::sin(x + 0.01 * i);
+    benchmark::DoNotOptimize(acc);
+    x += 1e-9;
+  }
+}
+
+void solveWrenchBM(benchmark::State& st, std::string id) {
+  const Prepared& p = prepared(id);
+  for (auto _ : st) {
+    Solution s = solveWrench(p.rod, p.lc.force, p.lc.torque);
+    benchmark::DoNotOptimize(s.branches.data());
+  }
+}
+
+void solveAxialBM(benchmark::State& st) {
+  const Prepared& p = prepared("paper");
+  const HelixBranch& b = p.branch;
+  for (auto _ : st) {
+    Solution s = solveAxial(p.rod, b.axial_force, b.axial_moment, b.twist_moment);
+    benchmark::DoNotOptimize(s.branches.data());
+  }
+}
+
+void sampleCenterlineBM(benchmark::State& st) {
+  const Prepared& p = prepared("paper");
+  std::vector<CenterlineSample> out;
+  for (auto _ : st) {
+    sampleCenterline(p.branch, static_cast<std::size_t>(st.range(0)), &out);
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+
+void buildTubeBM(benchmark::State& st) {
+  const Prepared& p = prepared("paper");
+  std::vector<CenterlineSample> samples;
+  sampleCenterline(p.branch, static_cast<std::size_t>(st.range(0)), &samples);
+  std::vector<Vec3> v, n;
+  for (auto _ : st) {
+    buildTube(samples, 0.5 * p.lc.params.diameter, static_cast<int>(st.range(1)), &v, &n);
+    benchmark::DoNotOptimize(v.data());
+  }
+}
+
+void solveCenterlineTubeBM(benchmark::State& st) {
+  const Prepared& p = prepared("paper");
+  std::vector<CenterlineSample> samples;
+  std::vector<Vec3> v, n;
+  for (auto _ : st) {
+    const Solution s = solveWrench(p.rod, p.lc.force, p.lc.torque);
+    sampleCenterline(s.branches[nearestBranch(s, p.lc.target_beta)], static_cast<std::size_t>(st.range(0)), &samples);
+    buildTube(samples, 0.5 * p.lc.params.diameter, static_cast<int>(st.range(1)), &v, &n);
+    benchmark::DoNotOptimize(v.data());
+  }
+}
+
+void cosseratBM(benchmark::State& st, Stepper stepper, double tol, std::size_t steps) {
+  const Prepared& p = prepared("paper");
+  const CosseratState tip = tipState(p.branch);
+  CosseratOptions o;
+  o.stepper = stepper;
+  o.abs_tol = o.rel_tol = tol;
+  o.fixed_steps = steps;
+  std::size_t evals = 0;
+  for (auto _ : st) {
+    const CosseratResult r = integrateCosserat(p.rod.stiffness, tip, p.rod.length, 0.0, 11, o);
+    evals = r.evaluations;
+    benchmark::DoNotOptimize(r.states.data());
+  }
+  st.counters["rhs_evals"] = static_cast<double>(evals);
+}
+
+void discreteRodBM(benchmark::State& st) {
+  const Prepared& p = prepared("paper");
+  DiscreteRod dr = discreteRodFor(p.rod, p.branch, static_cast<std::size_t>(st.range(0)));
+  dr.perturb(0.01, 1);
+  const std::vector<Vec3> start = dr.tangents();
+  int iters = 0;
+  for (auto _ : st) {
+    dr.setTangents(start);  // O(N), part of the timed work
+    const DiscreteRodResult r = dr.solve();
+    iters = r.iterations;
+    benchmark::DoNotOptimize(r.residual);
+  }
+  st.counters["newton_iterations"] = iters;
+}
+
+/// Console output as usual, and the per-iteration real time of every run kept for the ratio table.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs) {
+      if (r.error_occurred) continue;
+      // Individual repetitions, or (--benchmark_report_aggregates_only) the median aggregate.
+      const bool median_aggregate = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
+      if (r.run_type != Run::RT_Iteration && !median_aggregate) continue;
+      const double sec = r.GetAdjustedRealTime() / benchmark::GetTimeUnitMultiplier(r.time_unit);
+      const std::string name = r.run_name.str();
+      if (!times_.count(name) && !aggregate_.count(name)) order_.push_back(name);
+      if (median_aggregate)
+        aggregate_[name] = sec;
+      else
+        times_[name].push_back(sec);
+    }
+  }
+  void printRatios() const {
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    std::map<std::string, double> med;
+    for (const auto& kv : aggregate_) med[kv.first] = kv.second;
+    for (const auto& kv : times_) med[kv.first] = median(kv.second);
+    const double base = med.count(kBaseline) ? med.at(kBaseline) : 0.0;
+    const double mach = med.count(kMachine) ? med.at(kMachine) : 0.0;
+    std::printf("\nRatios to the baseline %s measured in this run (median over repetitions)\n", kBaseline);
+    std::printf("%-44s %14s %16s %16s\n", "benchmark", "real time", "x solveWrench", "x 64 sin calls");
+    for (const std::string& n : order_) {
+      const double t = med.at(n);
+      std::printf("%-44s %11.4g ns %16.4g %16.4g\n", n.c_str(), t * 1e9, base > 0 ? t / base : 0.0,
+                  mach > 0 ? t / mach : 0.0);
+    }
+  }
+
+ private:
+  std::map<std::string, std::vector<double>> times_;
+  std::map<std::string, double> aggregate_;
+  std::vector<std::string> order_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::RegisterBenchmark(kMachine, referenceSin);
+  for (const char* id : {"paper", "many_turns", "microwire", "compressed", "table1"})
+    benchmark::RegisterBenchmark((std::string("solveWrench/") + id).c_str(), solveWrenchBM, std::string(id));
+  benchmark::RegisterBenchmark("solveAxial/paper", solveAxialBM);
+  benchmark::RegisterBenchmark("sampleCenterline", sampleCenterlineBM)->Arg(200);
+  benchmark::RegisterBenchmark("buildTube", buildTubeBM)->Args({200, 16});
+  benchmark::RegisterBenchmark("solve+centerline+tube", solveCenterlineTubeBM)->Args({200, 16});
+  benchmark::RegisterBenchmark("integrateCosserat/rk8pd_tol1e-6", cosseratBM, Stepper::RK8PD, 1e-6, 0);
+  benchmark::RegisterBenchmark("integrateCosserat/rk8pd_tol1e-10", cosseratBM, Stepper::RK8PD, 1e-10, 0);
+  benchmark::RegisterBenchmark("integrateCosserat/rkf45_tol1e-6", cosseratBM, Stepper::RKF45, 1e-6, 0);
+  benchmark::RegisterBenchmark("integrateCosserat/rkf45_tol1e-10", cosseratBM, Stepper::RKF45, 1e-10, 0);
+  benchmark::RegisterBenchmark("integrateCosserat/rk4_100", cosseratBM, Stepper::RK4, 0.0, 100);
+  benchmark::RegisterBenchmark("integrateCosserat/rk4_1000", cosseratBM, Stepper::RK4, 0.0, 1000);
+  benchmark::RegisterBenchmark("DiscreteRod::solve", discreteRodBM)->Arg(64)->Arg(256)->Arg(1024)->Unit(benchmark::kMicrosecond);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  RatioReporter rep;
+  benchmark::RunSpecifiedBenchmarks(&rep);
+  rep.printRatios();
+  benchmark::Shutdown();
+  return 0;
+}
