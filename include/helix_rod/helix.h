@@ -111,6 +111,37 @@ struct Rod {
 };
 
 /**
+ * @brief What defines one helical branch; buildBranch derives every field of HelixBranch from it (the direct
+ * solvers and the steepest descent share it, so a branch means the same whichever method made it).
+ * By default the twisting moment follows from (4) and the paper's constants from physics.md §6; a method that
+ * has its own values (the steepest descent's converged constants) passes them.
+ */
+struct HelixSeed {
+  Vec3 k = Vec3::UnitZ();       ///< unit axis
+  Vec3 e_psi = Vec3::UnitX();   ///< unit, perpendicular to k, at the tip
+  double F = 0.0;               ///< signed along k [N]
+  double M_par = 0.0;           ///< m . k [N m]
+  double R = 0.0;               ///< radius >= 0 [m]
+  double sigma = 0.0;           ///< sin(beta)
+  double c = 1.0;               ///< cos(beta)
+  double omega = 0.0;           ///< sigma / R (or its limit) [1/m]
+  Status status = Status::OK;
+  double fold_measure = 1.0;
+  double condition = 1.0;
+  bool has_twist_moment = false;  ///< use twist_moment instead of (4)
+  double twist_moment = 0.0;      ///< M3 [N m]
+  bool has_constants = false;     ///< use a, l, m, p instead of physics.md §6
+  double a = 0.0, l = 0.0, m = 0.0, p = 0.0;
+};
+
+/// Every field of the branch defined by @p seed on @p rod (geometry, poses, constants, energy, residual).
+HelixBranch buildBranch(const Rod& rod, const HelixSeed& seed);
+
+/// Empty if @p rod is valid (finite positive A, C and length), else why not.
+std::string rodError(const Rod& rod);
+
+
+/**
  * @brief Inverse problem A (physics.md §4): the full tip wrench -> every helical branch.
  * @param force  F_vec on the tip [N], base-frame components
  * @param torque M_vec on the tip about the tip point [N m], base-frame components

@@ -15,19 +15,6 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 /// Everything that fixes one helix: frame at the tip, loads along k, and the tip angle as (sin, cos).
-struct HelixSeed {
-  Vec3 k;          // unit axis
-  Vec3 e_psi;      // unit, perpendicular to k, at the tip
-  double F;        // signed along k
-  double M_par;    // m . k
-  double R;        // radius >= 0
-  double sigma;    // sin(beta)
-  double c;        // cos(beta)
-  double omega;    // sigma / R (or its limit)
-  Status status;
-  double fold_measure;
-  double condition = 1.0;
-};
 
 inline double sqr(double x) { return x * x; }
 
@@ -101,6 +88,8 @@ Eigen::Matrix3d frameOf(const Vec3& k, const Vec3& e_rho, const Vec3& e_psi, dou
   return D;
 }
 
+}  // namespace
+
 HelixBranch buildBranch(const Rod& rod, const HelixSeed& h) {
   const double A = rod.stiffness.A, C = rod.stiffness.C, L = rod.length;
   HelixBranch b;
@@ -116,7 +105,7 @@ HelixBranch buildBranch(const Rod& rod, const HelixSeed& h) {
   b.axial_force = h.F;
   b.axial_moment = h.M_par;
   const double FR = h.F * h.R;  // m_perp = F R e_psi
-  b.twist_moment = h.M_par * h.c + FR * h.sigma;  // (4)
+  b.twist_moment = h.has_twist_moment ? h.twist_moment : h.M_par * h.c + FR * h.sigma;  // (4)
   b.twist_rate = b.twist_moment / C;
   b.curvature = h.sigma * h.omega;  // sin^2(theta)/R >= 0
   b.torsion = h.c * h.omega;
@@ -145,10 +134,14 @@ HelixBranch buildBranch(const Rod& rod, const HelixSeed& h) {
   b.base_pose.orientation.normalize();
 
   // Paper constants (physics.md §6), zeta axis = k.
-  b.p = 2.0 * h.F / A;
-  b.l = h.M_par / A;
-  b.m = b.twist_moment / A;
-  b.a = sqr(FR / A) + b.p * h.c;
+  if (h.has_constants) {
+    b.a = h.a, b.l = h.l, b.m = h.m, b.p = h.p;
+  } else {
+    b.p = 2.0 * h.F / A;
+    b.l = h.M_par / A;
+    b.m = b.twist_moment / A;
+    b.a = sqr(FR / A) + b.p * h.c;
+  }
   if (b.p != 0.0) {
     const double g3 = (b.a + b.l * b.l) / b.p - 2.0 * h.c;
     b.roots = {h.c, h.c, g3};
@@ -166,6 +159,8 @@ HelixBranch buildBranch(const Rod& rod, const HelixSeed& h) {
   b.residual = std::max({r1, r2, r4});
   return b;
 }
+
+namespace {
 
 double wrapPi(double x) { return std::remainder(x, 2.0 * kPi); }
 
@@ -192,13 +187,17 @@ constexpr const char* kOverflow = "load out of range: a derived quantity (energy
 
 bool finite3(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
-std::string checkRod(const Rod& rod) {
+}  // namespace
+
+std::string rodError(const Rod& rod) {
   const Stiffness& s = rod.stiffness;
   if (!(std::isfinite(s.A) && s.A > 0.0)) return "invalid rod: bending stiffness A must be finite and > 0";
   if (!(std::isfinite(s.C) && s.C > 0.0)) return "invalid rod: torsional stiffness C must be finite and > 0";
   if (!(std::isfinite(rod.length) && rod.length > 0.0)) return "invalid rod: length must be finite and > 0";
   return {};
 }
+
+namespace {
 
 /// Normalised quartic in sigma = sin(beta): P(s) = s^2 ((Z s - Y)^2 + X^2) - X^2 (physics.md §4 times Z^2).
 struct Quartic {
@@ -414,7 +413,7 @@ Solution solveWrench(const Rod& rod, const Vec3& force, const Vec3& torque) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!finite3(force)) return invalid("force is not finite (NaN or Inf)");
   if (!finite3(torque)) return invalid("torque is not finite (NaN or Inf)");
-  const std::string rodErr = checkRod(rod);
+  const std::string rodErr = rodError(rod);
   if (!rodErr.empty()) return invalid(rodErr);
 
   const double F = force.norm();
@@ -506,7 +505,7 @@ Solution solveAxial(const Rod& rod, double F, double M_par, double M3) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!std::isfinite(F) || !std::isfinite(M_par) || !std::isfinite(M3))
     return invalid("axial_force, axial_moment and twist_moment must be finite");
-  const std::string rodErr = checkRod(rod);
+  const std::string rodErr = rodError(rod);
   if (!rodErr.empty()) return invalid(rodErr);
   if (F == 0.0 && M_par == 0.0 && M3 == 0.0) return invalid("zero force and torque: an unloaded rod has no helix axis");
   const double A = rod.stiffness.A;

@@ -28,16 +28,6 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-bool finite3(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
-
-std::string checkRod(const Rod& rod) {
-  const Stiffness& s = rod.stiffness;
-  if (!(std::isfinite(s.A) && s.A > 0.0)) return "invalid rod: bending stiffness A must be finite and > 0";
-  if (!(std::isfinite(s.C) && s.C > 0.0)) return "invalid rod: torsional stiffness C must be finite and > 0";
-  if (!(std::isfinite(rod.length) && rod.length > 0.0)) return "invalid rod: length must be finite and > 0";
-  return {};
-}
-
 // ---------------------------------------------------------------------------------------------------------------
 // The paper's equations in dimensionless constants (hat: a R^2, l R, m R, p R^2 for a length unit R; R = 1 below),
 // written in the shifted constants Q = a - p g0 and D = m - l g0 (g0 = cos(beta)), the combinations every one of
@@ -277,130 +267,26 @@ DescentOutcome descend(const Problem& pr, VecX* x, const SteepestDescentOptions&
   }
 }
 
-// ---------------------------------------------------------------------------------------------------------------
-// Branch construction (the same fields and conventions as helix.cpp's, which has no public builder).
-// ---------------------------------------------------------------------------------------------------------------
-
-struct BranchInput {
-  Vec3 k, e_psi;         // unit axis, unit e_psi at the tip
-  double F = 0.0;        // signed along k [N]
-  double M_par = 0.0;    // [N m]
-  double M3 = 0.0;       // [N m]
-  double R = 0.0;        // [m]
-  double sigma = 0.0;    // sin(beta)
-  double c = 1.0;        // cos(beta)
-  Status status = Status::OK;
-  double fold_measure = 1.0;
-  EllipticConstants constants;
-};
-
-double relErr(std::initializer_list<double> terms) {
-  double sum = 0.0, mag = 0.0;
-  for (double t : terms) {
-    sum += t;
-    mag += std::fabs(t);
-  }
-  return mag > 0.0 ? std::fabs(sum) / mag : 0.0;
-}
-
-Vec3 tipRelative(const BranchInput& h, double omega, const Vec3& e_rho, double L, double s) {
-  const double ds = s - L;
-  Vec3 d = ds * h.c * h.k;
-  if (h.R > 0.0) {
-    const double phi = omega * ds;
-    const double half = std::sin(0.5 * phi);
-    d += h.R * (-2.0 * half * half * e_rho + std::sin(phi) * h.e_psi);
-  }
-  return d;
-}
-
-Eigen::Matrix3d frameOf(const Vec3& k, const Vec3& e_rho, const Vec3& e_psi, double sigma, double c, double phi) {
-  const double cp = std::cos(phi), sp = std::sin(phi);
-  const Vec3 er = cp * e_rho + sp * e_psi;
-  const Vec3 ep = -sp * e_rho + cp * e_psi;
-  Eigen::Matrix3d D;
-  D.col(0) = (sigma * ep + c * k).normalized();
-  D.col(1) = -er;
-  D.col(2) = D.col(0).cross(D.col(1));
-  return D;
-}
-
-HelixBranch makeBranch(const Rod& rod, const BranchInput& h) {
-  const double A = rod.stiffness.A, C = rod.stiffness.C, L = rod.length;
-  HelixBranch b;
-  b.status = h.status;
-  b.length = L;
-  b.sin_beta = h.sigma;
-  b.cos_beta = h.c;
-  b.beta = std::atan2(h.sigma, h.c);
-  b.theta = std::fabs(b.beta);
-  b.radius = h.R;
-  const double omega = h.R > 0.0 ? h.sigma / h.R : 0.0;
-  b.omega = omega;
-  b.chi = omega > 0.0 ? 1 : (omega < 0.0 ? -1 : (h.sigma > 0.0 ? 1 : (h.sigma < 0.0 ? -1 : 0)));
-  b.axial_force = h.F;
-  b.axial_moment = h.M_par;
-  b.twist_moment = h.M3;
-  b.twist_rate = h.M3 / C;
-  b.curvature = h.sigma * omega;
-  b.torsion = h.c * omega;
-  b.turns = L * std::fabs(omega) / (2.0 * kPi);
-  b.pitch = omega != 0.0 ? 2.0 * kPi * h.c / std::fabs(omega) : 0.0;
-  b.helix_angle = 0.5 * kPi - b.theta;
-  const double hc = h.sigma * h.c;
-  b.handedness = (h.R > 0.0 && hc != 0.0) ? (hc > 0.0 ? 1 : -1) : 0;
-  b.tension = h.F * h.c > 0.0;
-  b.fold_measure = h.fold_measure;
-  b.root_type = h.fold_measure < 1e-6 ? RootType::FOLD : RootType::SIMPLE;
-
-  const Vec3 e_rho = h.e_psi.cross(h.k);
-  b.axis_direction = h.k;
-  b.e_psi_tip = h.e_psi;
-  b.e_rho_tip = e_rho;
-  const Vec3 d0 = tipRelative(h, omega, e_rho, L, 0.0);
-  b.tip_pose.position = -d0;
-  b.base_pose.position = Vec3::Zero();
-  b.axis_point = -h.R * e_rho - d0;
-  b.tip_pose.orientation = Quat(frameOf(h.k, e_rho, h.e_psi, h.sigma, h.c, 0.0));
-  b.base_pose.orientation = Quat(frameOf(h.k, e_rho, h.e_psi, h.sigma, h.c, -omega * L));
-  b.tip_pose.orientation.normalize();
-  b.base_pose.orientation.normalize();
-
-  b.a = h.constants.a;
-  b.l = h.constants.l;
-  b.m = h.constants.m;
-  b.p = h.constants.p;
-  if (b.p != 0.0) {
-    const double g3 = (b.a + b.l * b.l) / b.p - 2.0 * h.c;
-    b.roots = {h.c, h.c, g3};
-  } else {
-    b.roots = {h.c, h.c};
-  }
-  std::sort(b.roots.begin(), b.roots.end());
-  b.energy = 0.5 * L * (A * sqr(b.curvature) + sqr(h.M3) / C);
-
-  // Equilibrium residual of (1), (2) (w-form) and (4), as helix.cpp.
-  const double FR = h.F * h.R;
-  const double r1 = relErr({h.M_par, -A * h.sigma * h.sigma * omega, -C * b.twist_rate * h.c});
-  const double r2 = h.R > 0.0 ? relErr({A * omega * omega, -h.M_par * omega, h.F * h.c}) : 0.0;
-  const double r4 = relErr({C * b.twist_rate, -h.M_par * h.c, -FR * h.sigma});
-  b.residual = std::max({r1, r2, r4});
-  return b;
-}
-
 /// The straight branch t = c k (c = +-1).
 HelixBranch straightBranch(const Rod& rod, const Vec3& k, double F, double M_par, double c) {
-  BranchInput h;
+  HelixSeed h;
   h.k = k;
   h.e_psi = k.unitOrthogonal();
   h.F = F;
   h.M_par = M_par;
-  h.M3 = M_par * c;
   h.c = c;
   h.status = Status::STRAIGHT;
-  const double A = rod.stiffness.A;
-  h.constants = EllipticConstants{2.0 * F / A * c, M_par / A, h.M3 / A, 2.0 * F / A};
-  return makeBranch(rod, h);
+  return buildBranch(rod, h);
+}
+
+/// The branch of the descent's converged state: its own twisting moment and constants (a, l, m, p).
+HelixBranch descentBranch(const Rod& rod, HelixSeed h, const EllipticConstants& c, double M3) {
+  h.omega = h.R > 0.0 ? h.sigma / h.R : 0.0;
+  h.has_twist_moment = true;
+  h.twist_moment = M3;
+  h.has_constants = true;
+  h.a = c.a, h.l = c.l, h.m = c.m, h.p = c.p;
+  return buildBranch(rod, h);
 }
 
 SteepestDescentResult failure(const std::string& why, std::chrono::steady_clock::time_point t0) {
@@ -488,10 +374,10 @@ PaperEquations paperEquations(const EllipticConstants& c, double R, double beta)
 SteepestDescentResult steepestDescentWrench(const Rod& rod, const Vec3& force, const Vec3& torque,
                                             const DescentStart* start, const SteepestDescentOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (!finite3(force)) return failure("force is not finite (NaN or Inf)", t0);
-  if (!finite3(torque)) return failure("torque is not finite (NaN or Inf)", t0);
+  if (!force.allFinite()) return failure("force is not finite (NaN or Inf)", t0);
+  if (!torque.allFinite()) return failure("torque is not finite (NaN or Inf)", t0);
   if (!finiteStart(start)) return failure("start is not finite (NaN or Inf)", t0);
-  const std::string rodErr = checkRod(rod);
+  const std::string rodErr = rodError(rod);
   if (!rodErr.empty()) return failure(rodErr, t0);
   const double F = force.norm(), Mn = torque.norm();
   if (F == 0.0 && Mn == 0.0) return failure("zero force and torque: an unloaded rod has no helix axis", t0);
@@ -538,7 +424,7 @@ SteepestDescentResult steepestDescentWrench(const Rod& rod, const Vec3& force, c
   const DescentOutcome o = descend(pr, &x, opt, opt.record_history ? &res.history : nullptr);
 
   const double beta = std::remainder(x[2], 2.0 * kPi);
-  BranchInput h;
+  HelixSeed h;
   h.k = k;
   h.e_psi = Mperp / mp;
   h.F = F;
@@ -547,15 +433,14 @@ SteepestDescentResult steepestDescentWrench(const Rod& rod, const Vec3& force, c
   h.sigma = std::sin(beta);
   h.c = std::cos(beta);
   // a = Q + p g0, m = D + l g0 (dimensionless), back to SI.
-  h.constants = EllipticConstants{(x[0] + pr.p * h.c) / (R * R), M_par / A, (x[1] + pr.l * h.c) / R, 2.0 * F / A};
-  h.M3 = h.constants.m * A;
+  const EllipticConstants cst{(x[0] + pr.p * h.c) / (R * R), M_par / A, (x[1] + pr.l * h.c) / R, 2.0 * F / A};
   // Fold measure as helix.cpp: |h'(beta)| relative to its terms, h = ft cos + sin^2 - mu sin.
   const double ft = 0.5 * pr.p, mu = pr.l;
   const double dh = -ft * h.sigma + 2.0 * h.sigma * h.c - mu * h.c;
   const double dsc = std::fabs(ft * h.sigma) + 2.0 * std::fabs(h.sigma * h.c) + std::fabs(mu * h.c);
   h.fold_measure = dsc > 0.0 ? std::fabs(dh) / dsc : 0.0;
-  res.branch = makeBranch(rod, h);
-  res.constants = h.constants;
+  res.branch = descentBranch(rod, h, cst, cst.m * A);
+  res.constants = cst;
   res.beta = beta;
   finish(o, &res);
   res.solve_time = secondsSince(t0);
@@ -568,7 +453,7 @@ SteepestDescentResult steepestDescentAxial(const Rod& rod, double F, double M_pa
   if (!std::isfinite(F) || !std::isfinite(M_par) || !std::isfinite(M3))
     return failure("axial_force, axial_moment and twist_moment must be finite", t0);
   if (!finiteStart(start)) return failure("start is not finite (NaN or Inf)", t0);
-  const std::string rodErr = checkRod(rod);
+  const std::string rodErr = rodError(rod);
   if (!rodErr.empty()) return failure(rodErr, t0);
   if (F == 0.0 && M_par == 0.0 && M3 == 0.0)
     return failure("zero force and torque: an unloaded rod has no helix axis", t0);
@@ -614,13 +499,12 @@ SteepestDescentResult steepestDescentAxial(const Rod& rod, double F, double M_pa
   const double th = std::fabs(std::remainder(x[1], 2.0 * kPi));
   const double c = std::cos(th), s = std::sin(th);
   const double lead = pr.l - pr.m * c;  // chi sin^3(theta) / R^ (physics.md §5)
-  BranchInput h;
+  HelixSeed h;
   h.k = k;
   h.e_psi = e_psi;
   h.F = F;
   h.M_par = M_par;
-  h.M3 = M3;
-  h.constants = EllipticConstants{(x[0] + pr.p * c) / (ell * ell), M_par / A, M3 / A, 2.0 * F / A};
+  const EllipticConstants cst{(x[0] + pr.p * c) / (ell * ell), M_par / A, M3 / A, 2.0 * F / A};
   if (s == 0.0 || lead == 0.0) {
     h.status = Status::STRAIGHT;
     h.c = c >= 0.0 ? 1.0 : -1.0;
@@ -630,8 +514,8 @@ SteepestDescentResult steepestDescentAxial(const Rod& rod, double F, double M_pa
     h.sigma = chi * s;
     h.c = c;
   }
-  res.branch = makeBranch(rod, h);
-  res.constants = h.constants;
+  res.branch = descentBranch(rod, h, cst, cst.m * A);
+  res.constants = cst;
   res.beta = res.branch.beta;
   finish(o, &res);
   res.solve_time = secondsSince(t0);
@@ -644,7 +528,7 @@ SteepestDescentResult steepestDescentGeometry(const Rod& rod, double radius, dou
   if (!std::isfinite(radius) || !std::isfinite(beta) || !std::isfinite(F))
     return failure("radius, beta and axial_force must be finite", t0);
   if (!finiteStart(start)) return failure("start is not finite (NaN or Inf)", t0);
-  const std::string rodErr = checkRod(rod);
+  const std::string rodErr = rodError(rod);
   if (!rodErr.empty()) return failure(rodErr, t0);
   if (!(radius > 0.0)) return failure("radius must be > 0", t0);
   const double bw = std::remainder(beta, 2.0 * kPi);
@@ -666,18 +550,17 @@ SteepestDescentResult steepestDescentGeometry(const Rod& rod, double radius, dou
   }
   const DescentOutcome o = descend(pr, &x, opt, opt.record_history ? &res.history : nullptr);
 
-  BranchInput h;
+  HelixSeed h;
   h.k = Vec3::UnitZ();
   h.e_psi = Vec3::UnitX();
   h.F = F;
-  h.constants = EllipticConstants{(x[0] + pr.p * pr.c) / (R * R), x[1] / R, (x[2] + x[1] * pr.c) / R, 2.0 * F / A};
-  h.M_par = h.constants.l * A;
-  h.M3 = h.constants.m * A;
+  const EllipticConstants cst{(x[0] + pr.p * pr.c) / (R * R), x[1] / R, (x[2] + x[1] * pr.c) / R, 2.0 * F / A};
+  h.M_par = cst.l * A;
   h.R = R;
   h.sigma = pr.sg;
   h.c = pr.c;
-  res.branch = makeBranch(rod, h);
-  res.constants = h.constants;
+  res.branch = descentBranch(rod, h, cst, cst.m * A);
+  res.constants = cst;
   res.beta = bw;
   finish(o, &res);
   res.solve_time = secondsSince(t0);
