@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <limits>
@@ -74,6 +75,18 @@ bool waitFor(Pred pred, double seconds) {
   }
   std::lock_guard<std::mutex> l(inbox.mu);
   return pred();
+}
+
+/// A service call that retries a transport failure (the master lookup of a non-persistent client can fail
+/// transiently on a loaded machine, e.g. under the sanitizer job); every retry is reported. Whether the node
+/// answers every call under load is test_concurrency's assertion, not this one's.
+bool call(ros::ServiceClient& client, helix_rod::SolveRod& srv) {
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    if (client.call(srv)) return true;
+    std::fprintf(stderr, "[test_node] ~solve call failed (transport), retrying\n");
+    ros::WallDuration(0.2).sleep();
+  }
+  return false;
 }
 
 geometry_msgs::WrenchStamped wrench(double fx, double fy, double fz, double mx, double my, double mz,
@@ -229,7 +242,7 @@ TEST_F(NodeTest, ServiceWrenchAgreesWithIndependentIntegration) {
   srv.request.mode = helix_rod::SolveRod::Request::WRENCH;
   srv.request.wrench = wrench(0.1, -0.05, 0.3, 0.03, 0.02, -0.2);
   srv.request.samples = 400;
-  ASSERT_TRUE(client_.call(srv));
+  ASSERT_TRUE(call(client_, srv));
   ASSERT_TRUE(srv.response.success) << srv.response.message;
   EXPECT_EQ(srv.response.centerline.poses.size(), 400u);
   ASSERT_GE(srv.response.branches.size(), 2u);
@@ -249,8 +262,8 @@ TEST_F(NodeTest, ServiceWrenchInAnotherFrameIsRotated) {
   a.request.wrench = wrench(0.3, 0, 0, 0.02, 0, 0.1, "sensor");
   a.request.wrench.header.stamp = ros::Time(0);
   b.request.wrench = wrench(0, 0.3, 0, 0, 0.02, 0.1, "rod_base");
-  ASSERT_TRUE(client_.call(a));
-  ASSERT_TRUE(client_.call(b));
+  ASSERT_TRUE(call(client_, a));
+  ASSERT_TRUE(call(client_, b));
   ASSERT_TRUE(a.response.success) << a.response.message;
   ASSERT_TRUE(b.response.success) << b.response.message;
   EXPECT_NEAR(a.response.configuration.tip_pose.position.x, b.response.configuration.tip_pose.position.x, 1e-12);
@@ -265,7 +278,7 @@ TEST_F(NodeTest, ServiceAxial) {
   srv.request.axial_moment = 0.3;
   srv.request.twist_moment = 0.2;
   srv.request.samples = 50;
-  ASSERT_TRUE(client_.call(srv));
+  ASSERT_TRUE(call(client_, srv));
   ASSERT_TRUE(srv.response.success) << srv.response.message;
   const auto& c = srv.response.configuration;
   EXPECT_EQ(srv.response.branches.size(), 1u);
@@ -282,7 +295,7 @@ TEST_F(NodeTest, ServiceAxial) {
 }
 
 void expectRejected(ros::ServiceClient& client, helix_rod::SolveRod& srv, const std::string& word) {
-  ASSERT_TRUE(client.call(srv));
+  ASSERT_TRUE(call(client, srv));
   EXPECT_FALSE(srv.response.success);
   EXPECT_NE(srv.response.message.find(word), std::string::npos) << srv.response.message;
   EXPECT_EQ(srv.response.configuration.status, helix_rod::RodConfiguration::INVALID_INPUT);
@@ -356,7 +369,7 @@ TEST_F(NodeTest, BadWrenchKeepsLastGoodConfiguration) {
   // And the node still serves.
   helix_rod::SolveRod srv;
   srv.request.wrench = wrench(0, 0, 1, 0.01, 0, 0);
-  ASSERT_TRUE(client_.call(srv));
+  ASSERT_TRUE(call(client_, srv));
   EXPECT_TRUE(srv.response.success);
 }
 
@@ -448,7 +461,7 @@ TEST_F(NodeTest, ServiceConstantsAgreesWithIndependentIntegration) {
     srv.request.p = c.p;
     srv.request.rod.length = d.periods * designPeriod(d);
     srv.request.samples = 300;
-    ASSERT_TRUE(client_.call(srv));
+    ASSERT_TRUE(call(client_, srv));
     ASSERT_TRUE(srv.response.success) << srv.response.message;
     const auto& cf = srv.response.configuration;
     EXPECT_EQ(cf.status, helix_rod::RodConfiguration::GENERAL);
@@ -478,7 +491,7 @@ TEST_F(NodeTest, ServiceConstantsOfAHelixGiveTheHelix) {
   w.request.axial_force = 0.5;
   w.request.axial_moment = 0.3;
   w.request.twist_moment = 0.2;
-  ASSERT_TRUE(client_.call(w));
+  ASSERT_TRUE(call(client_, w));
   ASSERT_TRUE(w.response.success);
   const auto& h = w.response.configuration;
   helix_rod::SolveRod c;
@@ -488,7 +501,7 @@ TEST_F(NodeTest, ServiceConstantsOfAHelixGiveTheHelix) {
   c.request.m = h.m;
   c.request.p = h.p;
   c.request.samples = 50;
-  ASSERT_TRUE(client_.call(c));
+  ASSERT_TRUE(call(client_, c));
   ASSERT_TRUE(c.response.success) << c.response.message;
   EXPECT_NE(c.response.message.find("helix"), std::string::npos) << c.response.message;
   EXPECT_NEAR(c.response.configuration.radius, h.radius, 1e-9 * h.radius);
@@ -522,8 +535,8 @@ TEST_F(NodeTest, ServiceMethodsAgree) {
     helix_rod::SolveRod sd = direct;
     sd.request.method = "steepest_descent";
     direct.request.method = "direct";
-    ASSERT_TRUE(client_.call(direct));
-    ASSERT_TRUE(client_.call(sd));
+    ASSERT_TRUE(call(client_, direct));
+    ASSERT_TRUE(call(client_, sd));
     ASSERT_TRUE(direct.response.success) << direct.response.message;
     ASSERT_TRUE(sd.response.success) << sd.response.message;
     const auto& c = sd.response.configuration;
