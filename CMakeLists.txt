@@ -18,26 +18,33 @@ find_package(catkin REQUIRED COMPONENTS
   tf2 tf2_ros tf2_geometry_msgs tf2_eigen message_generation dynamic_reconfigure nodelet pluginlib)
 find_package(Eigen3 REQUIRED)
 find_package(GSL REQUIRED)
+find_package(ompl REQUIRED)  # the planning room only (helix_rod_manipulation)
 
 add_message_files(FILES RodParameters.msg RodConfiguration.msg AxialLoad.msg EllipticConstants.msg)
-add_service_files(FILES SolveRod.srv)
+add_service_files(FILES SolveRod.srv PreviewTipPath.srv PlanTipPath.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs)
 # Live parameters: helix_rod/HelixRodConfig.h (C++), helix_rod.cfg.HelixRodConfig (Python).
 generate_dynamic_reconfigure_options(cfg/HelixRod.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES helix_rod_core
+  LIBRARIES helix_rod_core helix_rod_manipulation
   CATKIN_DEPENDS message_runtime geometry_msgs nav_msgs visualization_msgs std_msgs dynamic_reconfigure
-  DEPENDS EIGEN3 GSL)
+  DEPENDS EIGEN3 GSL OMPL)
 
 # --- ROS-free core: Eigen + GSL only --------------------------------------------------------------
 # Every src/core/**/*.cpp belongs to the core; nothing there may include a ROS header.
 file(GLOB_RECURSE HELIX_ROD_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+list(FILTER HELIX_ROD_CORE_SOURCES EXCLUDE REGEX "/src/core/manipulation/")
 add_library(helix_rod_core ${HELIX_ROD_CORE_SOURCES})
 target_include_directories(helix_rod_core PUBLIC include)
 target_include_directories(helix_rod_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(helix_rod_core GSL::gsl GSL::gslcblas)
+# The planning room (issue 18: preview, planner, gravity): its own library, so that only it links OMPL.
+file(GLOB HELIX_ROD_MANIPULATION_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/manipulation/*.cpp)
+add_library(helix_rod_manipulation ${HELIX_ROD_MANIPULATION_SOURCES})
+target_include_directories(helix_rod_manipulation SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(helix_rod_manipulation helix_rod_core ${OMPL_LIBRARIES})
 
 # --- ROS node --------------------------------------------------------------------------------------
 add_library(helix_rod_ros src/node/rod_node.cpp src/node/conversions.cpp src/node/constants_topic.cpp)
@@ -59,7 +66,7 @@ target_link_libraries(helix_rod_nodelet helix_rod_ros ${catkin_LIBRARIES})
 add_executable(paper_table1 tools/paper_table1.cpp)
 target_link_libraries(paper_table1 helix_rod_core)
 
-install(TARGETS helix_rod_core helix_rod_ros helix_rod_node helix_rod_nodelet bench_relay paper_table1
+install(TARGETS helix_rod_core helix_rod_manipulation helix_rod_ros helix_rod_node helix_rod_nodelet bench_relay paper_table1
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -84,7 +91,7 @@ if(CATKIN_ENABLE_TESTING)
     message(FATAL_ERROR "no core tests found in test/core")
   endif()
   catkin_add_gtest(test_core ${HELIX_ROD_CORE_TESTS})
-  target_link_libraries(test_core helix_rod_core ${GTEST_MAIN_LIBRARIES})
+  target_link_libraries(test_core helix_rod_core helix_rod_manipulation ${GTEST_MAIN_LIBRARIES})
   add_rostest_gtest(test_node test/node/test_node.test test/node/test_node.cpp test/node/constants_message.cpp)
   target_link_libraries(test_node helix_rod_ros ${catkin_LIBRARIES})
   add_dependencies(test_node ${PROJECT_NAME}_generate_messages_cpp)
