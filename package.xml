@@ -24,6 +24,7 @@
   <depend>tf2_eigen</depend>
   <depend>eigen</depend>
   <depend>gsl</depend>
+  <depend>ompl</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>

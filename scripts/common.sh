@@ -14,7 +14,7 @@ HELIX_ROD_PACKAGES=(build-essential cmake catkin ros-core-dev libtf2-ros-dev lib
   python3-geometry-msgs python3-visualization-msgs libvisualization-msgs-dev libnav-msgs-dev
   libdiagnostic-msgs-dev python3-diagnostic-msgs rosbash rviz xvfb imagemagick python3-pil
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure libnodeletlib-dev libnodeletlib-tools
-  libnodelet-dev valgrind python3-tf2-ros)
+  libnodelet-dev valgrind python3-tf2-ros libompl-dev)
 
 log() { echo "[helix_rod] $*" >&2; }
 
