@@ -1,0 +1,211 @@
+// The gripper-path preview (manipulation/tip_path.h): a path with a known snap, its index and both equilibria
+// checked against an independent fine continuation (shooting over the Cosserat integrator, reference/shooting.h),
+// the Cosserat integration of the returned base wrenches and the discrete rod's Hessian; the issue's example.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <vector>
+
+#include "helix_rod/manipulation/goal_set.h"
+#include "helix_rod/manipulation/tip_path.h"
+#include "manipulation_testing.h"
+
+namespace helix_rod {
+namespace {
+
+using manipulation_testing::cosseratTipError;
+using manipulation_testing::discreteHeldMinEigenvalue;
+using manipulation_testing::steelRod;
+using manipulation_testing::tipPose;
+
+/// The branch an independent natural-parameter continuation follows along pose(f), f from 0: shooting over the
+/// Cosserat integrator from the previous solution, steps halved where it fails or jumps, until the steps fall
+/// below 1e-7 (the fold) or f reaches f_end.
+struct FineBranch {
+  std::vector<double> f;
+  std::vector<Vec3> n, m;
+  double fold = -1.0;  ///< the last f reached when the steps collapsed (-1: reached f_end)
+};
+
+FineBranch fineContinuation(const Rod& rod, const Vec3& n0, const Vec3& m0, const std::function<Pose(double)>& pose,
+                            double f_end, double df0) {
+  FineBranch b;
+  b.f = {0.0};
+  b.n = {n0};
+  b.m = {m0};
+  ShootingOptions o;
+  o.ode.abs_tol = o.ode.rel_tol = 1e-12;
+  o.tolerance = 1e-11;
+  double df = df0;
+  while (b.f.back() < f_end) {
+    if (df < 1e-7) {
+      b.fold = b.f.back();
+      break;
+    }
+    const double f1 = std::min(f_end, b.f.back() + df);
+    const ShootingResult r = shootClampedPose(rod, pose(f1), b.n.back(), b.m.back(), o);
+    const double jump = (chartPoint(rod, r.base_force, r.base_moment) - chartPoint(rod, b.n.back(), b.m.back())).norm();
+    if (!r.converged || jump > 0.5) {
+      df *= 0.5;
+      continue;
+    }
+    b.f.push_back(f1);
+    b.n.push_back(r.base_force);
+    b.m.push_back(r.base_moment);
+    df = std::min(df0, 2.0 * df);
+  }
+  return b;
+}
+
+// A rod held with its tip at (0.6, 0.3, 0.1) L, in the stable equilibrium bent with m(0).z < 0; the gripper then
+// turns about z by -1.5 rad in 40 equal steps without moving. Somewhere on the way the equilibrium followed by
+// the quasi-static rod reaches a fold and the rod snaps.
+TEST(ManipulationPreview, SnapIndexAndBothEquilibriaAgainstAFineContinuationAndTheCosseratIntegrator) {
+  const core::RodParameters p = steelRod();
+  const Rod rod = Rod::fromParameters(p);
+  const double L = rod.length, A = rod.stiffness.A;
+  const Pose start_pose = tipPose(L, Vec3(0.6, 0.3, 0.1));
+  ClampedEquilibrium start;
+  bool found = false;
+  for (const ClampedEquilibrium& e : heldEquilibriaAt(rod, start_pose)) {
+    if (clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE &&
+        e.base_moment.z() * L / A < -1.0) {
+      start = e;
+      found = true;
+    }
+  }
+  ASSERT_TRUE(found) << "no stable equilibrium with m(0).z < -A/L at the start pose";
+  const int N = 40;
+  const double turn = -1.5;
+  auto pose = [&](double f) { return tipPose(L, Vec3(0.6, 0.3, 0.1), Vec3(0.0, 0.0, turn * f)); };
+  std::vector<Pose> tips;
+  for (int i = 1; i <= N; ++i) tips.push_back(pose(double(i) / N));
+  const PathPreview pv = previewTipPath(p, HeldStart::held(start), tips);
+  ASSERT_EQ(pv.poses.size(), tips.size());
+  EXPECT_FALSE(pv.safe);
+  ASSERT_GE(pv.snaps.size(), 1u) << pv.reason;
+  const SnapEvent& snap = pv.snaps.front();
+
+  // The independent fine continuation of the start's branch: where it folds.
+  const FineBranch fine = fineContinuation(rod, start.base_force, start.base_moment, pose, 0.5, 1.0 / (5 * N));
+  ASSERT_GT(fine.fold, 0.0) << "the fine continuation reached f = 0.5 without a fold";
+  const int expected = static_cast<int>(std::ceil(fine.fold * N)) - 1;  // the pose whose step contains the fold
+  std::printf("[ preview ] fold at path fraction %.7f (fine continuation), snap at pose %zu of %d (expected %d), "
+              "energy released %.4g J\n",
+              fine.fold, snap.index, N, expected, snap.energy_released);
+  EXPECT_EQ(static_cast<int>(snap.index), expected);
+  EXPECT_GT(expected, 2);  // an interior snap, not at the first step
+  EXPECT_FALSE(snap.from_at_target);  // a fold on the way
+
+  // Before the snap the preview follows the fine branch at every pose.
+  for (std::size_t i = 0; i < snap.index; ++i) {
+    const double f = double(i + 1) / N;
+    std::size_t k = 0;
+    while (k + 1 < fine.f.size() && fine.f[k] < f - 1e-12) ++k;
+    ASSERT_NEAR(fine.f[k], f, 1e-12) << "the fine continuation did not stop at pose " << i;
+    const ChartPoint want = chartPoint(rod, fine.n[k], fine.m[k]);
+    EXPECT_LT((chartPoint(rod, pv.poses[i].equilibrium) - want).norm(), 1e-7 * std::max(1.0, want.norm()))
+        << "pose " << i;
+    EXPECT_FALSE(pv.poses[i].snapped);
+  }
+
+  // `from`: the last equilibrium of the followed branch, at the fold's pose (the same fraction as the fine fold).
+  const double f_from = poseRotationAngle(Quat::Identity(), snap.from.tip_pose.orientation) / std::fabs(turn);
+  EXPECT_NEAR(f_from, fine.fold, 1e-5);
+  const manipulation_testing::TipError ef =
+      cosseratTipError(rod, snap.from.base_force, snap.from.base_moment, snap.from.tip_pose);
+  ASSERT_TRUE(ef.ok);
+  EXPECT_LT(ef.position, 1e-9);
+  EXPECT_LT(ef.frame, 1e-9);
+  const ChartPoint fine_last = chartPoint(rod, fine.n.back(), fine.m.back());
+  EXPECT_LT((chartPoint(rod, snap.from) - fine_last).norm(), 0.02 * fine_last.norm())
+      << "the equilibrium left behind is not the fine continuation's branch near its fold";
+
+  // `to`: an equilibrium at the snap's pose (Cosserat), stable (discrete Hessian), on another branch.
+  const manipulation_testing::TipError et =
+      cosseratTipError(rod, snap.to.base_force, snap.to.base_moment, tips[snap.index]);
+  ASSERT_TRUE(et.ok);
+  EXPECT_LT(et.position, 1e-9);
+  EXPECT_LT(et.frame, 1e-9);
+  EXPECT_EQ(snap.to_verdict.stability, Stability::STABLE);
+  EXPECT_GT(discreteHeldMinEigenvalue(rod, snap.to.base_force, snap.to.base_moment, 48), 0.0);
+  EXPECT_GT((chartPoint(rod, snap.to) - fine_last).norm(), 1.0) << "the rod did not leave the folding branch";
+  EXPECT_GT(snap.energy_released, 0.0);
+  EXPECT_TRUE(snap.same_pose);
+}
+
+// The issue's example: a steel rod (d = 2 mm, L = 0.5 m) whose tip is carried in a straight line from the straight
+// pose to (0.8, 0.1, 0) L with the base's orientation snaps at path fraction 0.001: sent as one pose (what the issue
+// measured) the continuation folds at 0.1 % of the way; previewed as 100 poses it snaps in the first step too (the
+// continuation from the straight rod starts at 0.1 % of its own step, so the branch it takes, and its fold, differ).
+TEST(ManipulationPreview, TheIssuesStraightGripperPathSnapsAtTheFirstStep) {
+  const core::RodParameters p = steelRod();
+  const double L = p.length;
+  const Vec3 straight(L, 0.0, 0.0);
+  const Pose goal = tipPose(L, Vec3(0.8, 0.1, 0.0));
+  auto foldFraction = [&](const SnapEvent& s) {
+    return (straight - s.from.tip_pose.position).norm() / (straight - goal.position).norm();
+  };
+  const PathPreview one = previewTipPath(p, HeldStart::straightRod(), {goal});
+  ASSERT_EQ(one.snaps.size(), 1u) << one.reason;
+  EXPECT_EQ(one.snaps.front().index, 0u);
+  EXPECT_FALSE(one.snaps.front().from_at_target);
+  std::printf("[ preview ] one pose: folds at path fraction %.6f\n", foldFraction(one.snaps.front()));
+  EXPECT_NEAR(foldFraction(one.snaps.front()), 0.001, 0.0002);
+  EXPECT_TRUE(one.poses.front().ok);
+  EXPECT_EQ(one.poses.front().verdict.stability, Stability::STABLE);
+
+  std::vector<Pose> tips;
+  for (int i = 1; i <= 100; ++i) {
+    Pose q;
+    q.position = straight + (goal.position - straight) * (i / 100.0);
+    tips.push_back(q);
+  }
+  const PathPreview pv = previewTipPath(p, HeldStart::straightRod(), tips);
+  ASSERT_GE(pv.snaps.size(), 1u);
+  EXPECT_EQ(pv.snaps.front().index, 0u);
+  EXPECT_FALSE(pv.safe);
+  EXPECT_EQ(pv.first_unsafe, 0);
+  std::printf("[ preview ] 100 poses: %zu snaps, the first folds at path fraction %.5f\n", pv.snaps.size(),
+              foldFraction(pv.snaps.front()));
+  EXPECT_LT(foldFraction(pv.snaps.front()), 0.01);
+}
+
+// A safe path (small moves around a stable equilibrium with a large margin) is safe, and the limits decide.
+TEST(ManipulationPreview, SafeFollowsTheLimits) {
+  const core::RodParameters p = steelRod();
+  const Rod rod = Rod::fromParameters(p);
+  const ClampedEquilibrium e0 = clampedEquilibrium(clampedRod(rod, Vec3(-8.0, 3.0, 1.0) * rod.stiffness.A /
+                                                                       (rod.length * rod.length),
+                                                              Vec3(0.5, -1.0, 2.0) * rod.stiffness.A / rod.length));
+  std::vector<Pose> tips;
+  for (int i = 1; i <= 5; ++i) {
+    Pose q = e0.tip_pose;
+    q.position += Vec3(-0.01, 0.005, 0.0) * rod.length * i;
+    tips.push_back(q);
+  }
+  const PathPreview pv = previewTipPath(p, HeldStart::held(e0), tips);
+  ASSERT_TRUE(pv.safe) << pv.reason;
+  EXPECT_TRUE(pv.snaps.empty());
+  EXPECT_GT(pv.min_margin, 0.1);
+  HeldRodLimits strict;
+  strict.max_strain = 0.5 * pv.max_strain;
+  const PathPreview tight = previewTipPath(p, HeldStart::held(e0), tips, strict);
+  EXPECT_FALSE(tight.safe);
+  EXPECT_NE(tight.reason.find("strain"), std::string::npos) << tight.reason;
+  strict = HeldRodLimits();
+  strict.min_margin = pv.min_margin + 0.01;
+  EXPECT_FALSE(previewTipPath(p, HeldStart::held(e0), tips, strict).safe);
+  // Farther than L: no equilibrium at that pose, the rod stays, not safe.
+  tips.push_back(tipPose(rod.length, Vec3(1.2, 0.0, 0.0)));
+  const PathPreview far = previewTipPath(p, HeldStart::held(e0), tips);
+  EXPECT_FALSE(far.safe);
+  EXPECT_FALSE(far.poses.back().ok);
+  EXPECT_EQ(far.poses.back().status, Status::INVALID_INPUT);
+  EXPECT_EQ(far.first_unsafe, 5);
+}
+
+}  // namespace
+}  // namespace helix_rod
