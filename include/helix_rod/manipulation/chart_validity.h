@@ -52,8 +52,8 @@ ClampedRod chartRod(const Rod& rod, const ChartPoint& x);
 
 /// The largest step between successive gripper poses: position [fraction of L] and rotation [rad].
 struct PoseStep {
-  double position = 0.02;  ///< |r_i+1 - r_i| <= position * L
-  double rotation = 0.05;  ///< rotation angle between the tip frames [rad]
+  double position = 0.05;  ///< |r_i+1 - r_i| <= position * L
+  double rotation = 0.1;   ///< rotation angle between the tip frames [rad]
 };
 
 /// max(|r_b - r_a| / (step.position L), angle(q_a, q_b) / step.rotation): <= 1 means within one pose step.

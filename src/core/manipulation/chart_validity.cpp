@@ -363,13 +363,16 @@ double HeldRodChecker::detWalk(const ChartPoint& a, const ChartPoint& b, double 
   bool tracking = !inside(0.0);
   if (tracking && !detAt(a, &h0)) return stop(0.0, "the tip Jacobian cannot be evaluated at the start");
   while (t < t_end) {
-    dt = std::min({dt, t_end - t, max_dt});
-    if (tracking && has_ball && ball.first > t) dt = std::min(dt, ball.first - t);  // stop at the ball
-    if (!tracking) dt = std::min(dt, ball.second - t);                             // and where it is left
+    // The next sub-step ends at most at the end, at the ball's entry (tracking) or its exit (not tracking).
+    double limit = t_end;
+    if (tracking && has_ball && ball.first > t) limit = std::min(limit, ball.first);
+    if (!tracking) limit = std::min(limit, ball.second);
+    dt = std::min(dt, max_dt);
     if (dt < min_dt)
       return stop(t, "det dT/dx cannot be followed past fraction " + num(t) + " (sub-step below " +
                          num(seg_.min_chart_step) + " chart units): a conjugate point at or near the tip");
-    const double t1 = dt >= t_end - t ? t_end : t + dt;
+    const bool cut = t + dt >= limit;  // a step cut short by the limit does not shrink the next one
+    const double t1 = cut ? limit : t + dt;
     const ChartPoint x1 = t1 >= 1.0 ? b : ChartPoint(a + t1 * (b - a));
     double h1 = 0.0;
     if (tracking) {
@@ -386,9 +389,9 @@ double HeldRodChecker::detWalk(const ChartPoint& a, const ChartPoint& b, double 
         ++out->rejected;
         continue;
       }
-      dt = (t1 - t) * (bump > 0.0 ? std::min(2.0, std::max(0.5, 0.9 * std::sqrt(seg_.theta * lo / bump))) : 2.0);
-    } else {
-      dt = 2.0 * (t1 - t);
+      if (!cut) dt *= bump > 0.0 ? std::min(2.0, std::max(0.5, 0.9 * std::sqrt(seg_.theta * lo / bump))) : 2.0;
+    } else if (!cut) {
+      dt *= 2.0;
     }
     ++out->substeps;
     t = t1;
