@@ -25,8 +25,10 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <limits>
 #include <string>
 #include <vector>
@@ -161,6 +163,7 @@ struct CheckCounters {
   long verdicts = 0;    ///< stability verdicts run
   long jacobians = 0;   ///< tip Jacobians (two per sub-step attempt)
   long segments = 0;    ///< checkSegment() calls
+  long cache_hits = 0;  ///< check() calls answered from the cache (not in states)
   double verdict_seconds = 0.0;
   double jacobian_seconds = 0.0;
   double state_seconds = 0.0;    ///< all of check(), verdicts included
@@ -198,6 +201,11 @@ class HeldRodChecker {
   const CheckCounters& counters() const { return counters_; }
   void resetCounters() { counters_ = CheckCounters(); }
 
+  /// Remember every check() by its exact chart point (a plan re-walks the segments it found: their checkpoints
+  /// are the same points). Off by default; clearCache() frees it.
+  void setCaching(bool on) { caching_ = on; }
+  void clearCache() { cache_.clear(); }
+
  private:
   bool cheapChecks(const ClampedRod& c, Pose* tip, double* strain, ChartFailure* failure) const;
   bool detAt(const ChartPoint& x, double* det) const;
@@ -212,6 +220,8 @@ class HeldRodChecker {
   TipJacobianFunction jacobian_;
   SegmentOptions seg_;
   mutable CheckCounters counters_;
+  bool caching_ = false;
+  mutable std::map<std::array<double, 6>, ChartCheck> cache_;
 };
 
 }  // namespace helix_rod

@@ -205,6 +205,14 @@ bool HeldRodChecker::cheapChecks(const ClampedRod& c, Pose* tip, double* strain,
 }
 
 ChartCheck HeldRodChecker::check(const ChartPoint& x) const {
+  const std::array<double, 6> key{x[0], x[1], x[2], x[3], x[4], x[5]};
+  if (caching_) {
+    const auto it = cache_.find(key);
+    if (it != cache_.end()) {
+      ++counters_.cache_hits;
+      return it->second;
+    }
+  }
   const Clock::time_point t0 = Clock::now();
   ++counters_.states;
   ChartCheck out;
@@ -231,6 +239,7 @@ ChartCheck HeldRodChecker::check(const ChartPoint& x) const {
   }
   out.valid = out.failure == ChartFailure::NONE;
   counters_.state_seconds += since(t0);
+  if (caching_) cache_.emplace(key, out);
   return out;
 }
 

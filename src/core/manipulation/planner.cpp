@@ -243,7 +243,8 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
   if (!bad.empty()) return fail(PlanFailure::INVALID_INPUT, bad);
   if (!start.straight && !start.equilibrium.ok())
     return fail(PlanFailure::INVALID_INPUT, "the start is not an equilibrium");
-  const HeldRodChecker checker(params, opt.limits, opt.verdict, opt.jacobian, opt.segment);
+  HeldRodChecker checker(params, opt.limits, opt.verdict, opt.jacobian, opt.segment);
+  checker.setCaching(true);
   auto finish = [&](PlanFailure f, const std::string& why) {
     out.counters = checker.counters();
     return fail(f, why);
