@@ -182,7 +182,9 @@ Costs checkCosts(int n, std::uint32_t seed) {
   return out;
 }
 
-/// Random segments between valid points near the stability boundary, each against a fine scan of 200 verdicts.
+/// Segment check against a fine scan of 200 verdicts: @p n random segments between valid points near the stability
+/// boundary, and @p n from such a point to its mirror image through the base's x-y plane (z -> -z; the
+/// chord passes the planar shapes, often unstable: a crossing-rich set).
 std::string segmentSoundness(int n, std::uint32_t seed) {
   const core::RodParameters p = steelRod();
   const Rod rod = Rod::fromParameters(p);
@@ -190,44 +192,59 @@ std::string segmentSoundness(int n, std::uint32_t seed) {
   std::mt19937 g(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::normal_distribution<double> nd(0.0, 1.0);
-  int segments = 0, crossing = 0, accepted = 0, accepted_crossing = 0, rejected_stable = 0, det_caught = 0;
-  double seconds = 0.0;
-  while (segments < n) {
-    ChartCheck a;
-    do a = randomValid(checker, &g, [](const Pose&) { return true; });
-    while (a.verdict.margin > 0.1);
-    ChartPoint e;
-    for (int k = 0; k < 6; ++k) e[k] = nd(g);
-    const ChartPoint b = a.x + (1.0 + 4.0 * (u(g) + 1.0) / 2.0) * e.normalized();
-    if (!checker.check(b).valid) continue;
-    ++segments;
-    bool unstable = false;
-    for (int i = 1; i < 200; ++i) {
-      const ChartPoint x = a.x + (b - a.x) * (i / 200.0);
-      unstable = unstable || clampedStability(rod, clampedEquilibrium(chartRod(rod, x)),
-                                              StabilityBoundary::BOTH_CLAMPED).stability != Stability::STABLE;
+  std::string report;
+  for (const bool mirror : {false, true}) {
+    int segments = 0, crossing = 0, accepted = 0, accepted_crossing = 0, rejected_stable = 0, det_caught = 0;
+    double seconds = 0.0;
+    while (segments < n) {
+      ChartCheck a;
+      do a = randomValid(checker, &g, [](const Pose&) { return true; });
+      while (a.verdict.margin > 0.1);
+      ChartPoint b;
+      if (mirror) {
+        b = a.x;
+        b[2] = -a.x[2];
+        b[3] = -a.x[3];
+        b[4] = -a.x[4];
+      } else {
+        ChartPoint e;
+        for (int k = 0; k < 6; ++k) e[k] = nd(g);
+        b = a.x + (1.0 + 4.0 * (u(g) + 1.0) / 2.0) * e.normalized();
+      }
+      if (!checker.check(b).valid) continue;
+      ++segments;
+      bool unstable = false;
+      for (int i = 1; i < 200; ++i) {
+        const ChartPoint x = a.x + (b - a.x) * (i / 200.0);
+        unstable = unstable || clampedStability(rod, clampedEquilibrium(chartRod(rod, x)),
+                                                StabilityBoundary::BOTH_CLAMPED).stability != Stability::STABLE;
+      }
+      const Clock::time_point t0 = Clock::now();
+      const SegmentCheck s = checker.checkSegment(a.x, b);
+      seconds += since(t0);
+      crossing += unstable;
+      if (s.valid) {
+        ++accepted;
+        accepted_crossing += unstable;
+      } else {
+        rejected_stable += !unstable;
+        det_caught += unstable && s.failure == ChartFailure::CONJUGATE_POINT;
+      }
     }
-    const Clock::time_point t0 = Clock::now();
-    const SegmentCheck s = checker.checkSegment(a.x, b);
-    seconds += since(t0);
-    crossing += unstable;
-    if (s.valid) {
-      ++accepted;
-      accepted_crossing += unstable;
-    } else {
-      rejected_stable += !unstable;
-      det_caught += unstable && s.failure == ChartFailure::CONJUGATE_POINT;
-    }
+    char b[640];
+    std::snprintf(b, sizeof(b),
+                  "- %d %s: %d cross a conjugate point in a 200-point fine scan of verdicts; checkSegment accepted "
+                  "%d, of which %d cross (missed); it rejected %d crossing ones (%d by the det dT/dx tracking, the "
+                  "others at a checkpoint) and %d fine-stable ones (conservative, or a limit between the scan's "
+                  "points); %.2f ms per segment.\n",
+                  segments,
+                  mirror ? "segments from a random valid point with margin < 0.1 to its mirror image (z -> -z)"
+                         : "random segments (chart length 1-5) from valid points with margin < 0.1 to valid points",
+                  crossing, accepted, accepted_crossing, crossing - accepted_crossing, det_caught, rejected_stable,
+                  1e3 * seconds / std::max(1, segments));
+    report += b;
   }
-  char b[512];
-  std::snprintf(b, sizeof(b),
-                "%d random segments (chart length 1-5, from valid points with margin < 0.1, to valid points): %d "
-                "cross a conjugate point in a 200-point fine scan; checkSegment accepted %d, of which %d cross "
-                "(missed); it rejected %d crossing ones (%d by the det dT/dx tracking, the others at a checkpoint) "
-                "and %d fine-stable ones (conservative); %.2f ms per segment\n",
-                segments, crossing, accepted, accepted_crossing, crossing - accepted_crossing, det_caught,
-                rejected_stable, 1e3 * seconds / std::max(1, segments));
-  return b;
+  return report;
 }
 
 }  // namespace
@@ -322,7 +339,7 @@ int main(int argc, char** argv) {
                 "checkpoints (one pose step apart) and two tip Jacobians per sub-step of the det dT/dx tracking.\n\n",
                 1e6 * c.state, 1e6 * c.chart, 1e6 * c.contact, 1e6 * c.verdict, 1e6 * c.jacobian);
   md << costs;
-  if (n_segments > 0) md << "Segment check: " << segmentSoundness(n_segments, seed + 2) << "\n";
+  if (n_segments > 0) md << "Segment check:\n\n" << segmentSoundness(n_segments, seed + 2) << "\n";
   md << "Load average at the end " << loadAverage() << ".\n";
   std::fputs(md.str().c_str(), stdout);
   if (!out_path.empty()) std::ofstream(out_path) << md.str();
