@@ -48,14 +48,8 @@ double percentile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-core::RodParameters steelRod() {
-  core::RodParameters p;
-  p.youngs_modulus = 200e9;
-  p.poisson_ratio = 0.3;
-  p.diameter = 2e-3;
-  p.length = 0.5;
-  return p;
-}
+/// The rod: steel, E = 200 GPa, nu = 0.3, d = 2 mm, L = 0.5 m.
+core::RodParameters steelRod() { return core::RodParameters{200e9, 0.3, 2e-3, 0.5}; }
 
 struct Pair {
   std::string set;
@@ -330,6 +324,24 @@ int main(int argc, char** argv) {
         "search, simplification, densification, preview); failures count with the time they took. `verdicts`: those of "
         "the validity checks (the preview's own, one per gripper pose, are in its share).\n\n";
 
+  {
+    int refinements = 0, with_refinement = 0;
+    double worst_step = 0.0;
+    std::size_t poses = 0;
+    for (const Outcome& o : outcomes) {
+      if (!o.result.ok) continue;
+      refinements += o.result.refinements;
+      with_refinement += o.result.refinements > 0;
+      worst_step = std::max(worst_step, o.result.max_pose_step);
+      poses += o.result.tip_path.size();
+    }
+    char line[400];
+    std::snprintf(line, sizeof(line),
+                  "Gripper paths: %zu poses over the successful plans, largest step %.3f pose steps (0.05 L, 0.1 rad); "
+                  "the preview followed every plan with %d chart midpoints inserted in %d plans.\n\n",
+                  poses, worst_step, refinements, with_refinement);
+    md << line;
+  }
   const Costs c = checkCosts(200, seed + 1);
   char costs[900];
   std::snprintf(costs, sizeof(costs),
