@@ -14,10 +14,7 @@
 namespace helix_rod {
 namespace {
 
-using manipulation_testing::cosseratTipError;
-using manipulation_testing::discreteHeldMinEigenvalue;
-using manipulation_testing::steelRod;
-using manipulation_testing::tipPose;
+using namespace manipulation_testing;  // NOLINT: the shared checks of the manipulation tests
 
 /// The straight gripper path from @p start to @p goal in @p n poses (position linear, orientation slerp).
 std::vector<Pose> straightPath(const Pose& start, const Pose& goal, int n) {
@@ -54,7 +51,7 @@ void expectIndependentlySafe(const core::RodParameters& p, const HeldStart& star
   double worst_pos = 0.0, worst_frame = 0.0, least_eig = 1e300;
   for (std::size_t i = 0; i < r.tip_path.size(); ++i) {
     const ClampedEquilibrium& e = r.equilibria[i];
-    const manipulation_testing::TipError te = cosseratTipError(rod, e.base_force, e.base_moment, r.tip_path[i]);
+    const TipError te = cosseratTipError(rod, e.base_force, e.base_moment, r.tip_path[i]);
     ASSERT_TRUE(te.ok) << "waypoint " << i;
     worst_pos = std::max(worst_pos, te.position);
     worst_frame = std::max(worst_frame, te.frame);
@@ -74,7 +71,7 @@ void expectIndependentlySafe(const core::RodParameters& p, const HeldStart& star
   // The ends: the start pose, and the goal pose to 1e-9 L (the last equilibrium integrated lands on it).
   EXPECT_LT((r.tip_path.front().position - startTipPose(rod, start).position).norm(), 1e-12 * L);
   EXPECT_LT((r.tip_path.back().position - goal.position).norm(), 1e-9 * L);
-  const manipulation_testing::TipError last =
+  const TipError last =
       cosseratTipError(rod, r.equilibria.back().base_force, r.equilibria.back().base_moment, goal);
   EXPECT_LT(last.position, 1e-9);
   EXPECT_LT(last.frame, 1e-9);

@@ -15,10 +15,7 @@
 namespace helix_rod {
 namespace {
 
-using manipulation_testing::cosseratTipError;
-using manipulation_testing::discreteHeldMinEigenvalue;
-using manipulation_testing::steelRod;
-using manipulation_testing::tipPose;
+using namespace manipulation_testing;  // NOLINT: the shared checks of the manipulation tests
 
 /// The branch an independent natural-parameter continuation follows along pose(f), f from 0: shooting over the
 /// Cosserat integrator from the previous solution, steps halved where it fails or jumps, until the steps fall
@@ -114,7 +111,7 @@ TEST(ManipulationPreview, SnapIndexAndBothEquilibriaAgainstAFineContinuationAndT
   // `from`: the last equilibrium of the followed branch, at the fold's pose (the same fraction as the fine fold).
   const double f_from = poseRotationAngle(Quat::Identity(), snap.from.tip_pose.orientation) / std::fabs(turn);
   EXPECT_NEAR(f_from, fine.fold, 1e-5);
-  const manipulation_testing::TipError ef =
+  const TipError ef =
       cosseratTipError(rod, snap.from.base_force, snap.from.base_moment, snap.from.tip_pose);
   ASSERT_TRUE(ef.ok);
   EXPECT_LT(ef.position, 1e-9);
@@ -124,7 +121,7 @@ TEST(ManipulationPreview, SnapIndexAndBothEquilibriaAgainstAFineContinuationAndT
       << "the equilibrium left behind is not the fine continuation's branch near its fold";
 
   // `to`: an equilibrium at the snap's pose (Cosserat), stable (discrete Hessian), on another branch.
-  const manipulation_testing::TipError et =
+  const TipError et =
       cosseratTipError(rod, snap.to.base_force, snap.to.base_moment, tips[snap.index]);
   ASSERT_TRUE(et.ok);
   EXPECT_LT(et.position, 1e-9);
