@@ -309,7 +309,9 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
   for (std::size_t i = 0; i < out.goals.size(); ++i)
     if (out.goals[i].check.valid && samePoint(out.goals[i].check.x, out.chart_path.back()))
       out.goal_index = static_cast<int>(i);
-  out.chart_path.back() = out.goals[std::max(0, out.goal_index)].check.x;
+  if (out.goal_index < 0)
+    return finish(PlanFailure::NOT_FOLLOWED, "the search's path does not end on a goal equilibrium (" + out.reason + ")");
+  out.chart_path.back() = out.goals[out.goal_index].check.x;
 
   // 4. The gripper path: the checkpoints of every segment; 5. the preview, refined where it does not follow.
   const Clock::time_point tp = Clock::now();
