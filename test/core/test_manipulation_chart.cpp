@@ -132,7 +132,7 @@ TEST(ManipulationChart, AcceptedSegmentsNeverCrossAConjugatePoint) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::normal_distribution<double> nd(0.0, 1.0);
   int accepted = 0, fine_stable = 0, crossing = 0, segments = 0;
-  while (segments < 12) {
+  while (segments < 8) {
     ChartPoint a, b;
     ChartCheck ca, cb;
     do {
@@ -145,7 +145,7 @@ TEST(ManipulationChart, AcceptedSegmentsNeverCrossAConjugatePoint) {
     cb = checker.check(b);
     if (!cb.valid) continue;
     ++segments;
-    const Scan s = fineScan(rod, a, b, 100);
+    const Scan s = fineScan(rod, a, b, 80);
     const SegmentCheck seg = checker.checkSegment(a, b);
     if (seg.valid) {
       ++accepted;

@@ -52,6 +52,17 @@ void toState(const ChartPoint& x, ob::State* s) {
   for (int i = 0; i < 6; ++i) v[i] = x[i];
 }
 
+/// The chart as an OMPL state space. RRTConnect and PRM use no projection, so none is registered: the default one
+/// of RealVectorStateSpace orthonormalises a random matrix with Eigen inside libompl, whose Eigen template
+/// instances the dynamic linker may resolve to this program's own; under AddressSanitizer Eigen allocates those
+/// with its hand-made aligned malloc (EIGEN_MALLOC_ALREADY_ALIGNED is 0 there) while libompl's inlined code frees
+/// with std::free: a bad free (seen in the ASan build). Without the projection, no Eigen code of libompl runs.
+class ChartSpace : public ob::RealVectorStateSpace {
+ public:
+  ChartSpace() : ob::RealVectorStateSpace(6) {}
+  void registerProjections() override {}
+};
+
 /// What OMPL's checks found, shared by the validity checker and the motion validator.
 struct SearchLog {
   const HeldRodChecker* checker = nullptr;
@@ -140,7 +151,7 @@ std::vector<ChartPoint> omplSearch(const HeldRodChecker& checker, const ChartPoi
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   ompl::RNG::setSeed(std::max<std::uint32_t>(1, opt.seed));
 
-  auto space = std::make_shared<ob::RealVectorStateSpace>(6);
+  auto space = std::make_shared<ChartSpace>();
   ob::RealVectorBounds bounds(6);
   for (int i = 0; i < 6; ++i) {
     bounds.setLow(i, -(i < 3 ? fb : mb));
