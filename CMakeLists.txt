@@ -32,12 +32,10 @@ catkin_package(
   DEPENDS EIGEN3 GSL)
 
 # --- ROS-free core: Eigen + GSL only --------------------------------------------------------------
-# Every src/core/**/*.cpp belongs to the core; nothing there may include a ROS header.
-file(GLOB_RECURSE HELIX_ROD_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
-add_library(helix_rod_core ${HELIX_ROD_CORE_SOURCES})
-target_include_directories(helix_rod_core PUBLIC include)
-target_include_directories(helix_rod_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR})
-target_link_libraries(helix_rod_core GSL::gsl GSL::gslcblas)
+# helix_rod_core (the product) and helix_rod_reference (the reference solvers that tests, benchmarks and tools
+# link), from the one list of the core's sources; nothing there may include a ROS header.
+include(cmake/helix_rod_sources.cmake)
+helix_rod_core_libraries()
 
 # --- ROS node --------------------------------------------------------------------------------------
 add_library(helix_rod_ros src/node/rod_node.cpp src/node/conversions.cpp src/node/constants_topic.cpp)
@@ -59,7 +57,7 @@ target_link_libraries(helix_rod_nodelet helix_rod_ros ${catkin_LIBRARIES})
 add_executable(paper_table1 tools/paper_table1.cpp)
 target_link_libraries(paper_table1 helix_rod_core)
 
-install(TARGETS helix_rod_core helix_rod_ros helix_rod_node helix_rod_nodelet bench_relay paper_table1
+install(TARGETS helix_rod_core helix_rod_reference helix_rod_ros helix_rod_node helix_rod_nodelet bench_relay paper_table1
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -84,9 +82,9 @@ if(CATKIN_ENABLE_TESTING)
     message(FATAL_ERROR "no core tests found in test/core")
   endif()
   catkin_add_gtest(test_core ${HELIX_ROD_CORE_TESTS})
-  target_link_libraries(test_core helix_rod_core ${GTEST_MAIN_LIBRARIES})
+  target_link_libraries(test_core helix_rod_reference ${GTEST_MAIN_LIBRARIES})
   add_rostest_gtest(test_node test/node/test_node.test test/node/test_node.cpp test/node/constants_message.cpp)
-  target_link_libraries(test_node helix_rod_ros ${catkin_LIBRARIES})
+  target_link_libraries(test_node helix_rod_ros helix_rod_reference ${catkin_LIBRARIES})
   add_dependencies(test_node ${PROJECT_NAME}_generate_messages_cpp)
   add_rostest(test/node/test_fixed_samples.test DEPENDENCIES test_node)
   add_rostest(test/node/test_ramp.test DEPENDENCIES test_node)
@@ -109,7 +107,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/node/test_reconfigure.test DEPENDENCIES helix_rod_node)
   # The clamped rod (issue 9): the service's modes 3-5, a node with ~boundary clamped, ~tip_pose; the clamped demo.
   add_rostest_gtest(test_clamped test/node/test_clamped.test test/node/test_clamped.cpp)
-  target_link_libraries(test_clamped helix_rod_core ${catkin_LIBRARIES})
+  target_link_libraries(test_clamped helix_rod_reference ${catkin_LIBRARIES})
   add_dependencies(test_clamped ${PROJECT_NAME}_generate_messages_cpp helix_rod_node)
   add_rostest(test/node/test_clamped_demo.test DEPENDENCIES helix_rod_node)
   add_rostest_gtest(test_snap_sweep test/node/test_snap_sweep.test test/node/test_snap_sweep.cpp)

@@ -1,10 +1,10 @@
 # Error-vs-runtime report (issue 4) and micro-benchmarks of the ROS-free core.
 #
-# Included by the package's root CMakeLists.txt (catkin), where the target helix_rod_core already exists; the
-# executables then land in devel/lib/helix_rod (rosrun helix_rod error_vs_runtime) and are installed to
+# Included by the package's root CMakeLists.txt (catkin), where the targets helix_rod_core and helix_rod_reference
+# already exist; the executables then land in devel/lib/helix_rod (rosrun helix_rod error_vs_runtime) and are installed to
 # ${CATKIN_PACKAGE_BIN_DESTINATION}.
 #
-# Also works on its own, building the core from ../src/core (development, no ROS):
+# Also works on its own, building the core from the list in ../cmake/helix_rod_sources.cmake (development, no ROS):
 #   cmake -S bench -B /tmp/build_bench && cmake --build /tmp/build_bench -j2
 #   /tmp/build_bench/error_vs_runtime --quick --out /tmp/perf
 cmake_minimum_required(VERSION 3.10)
@@ -21,12 +21,8 @@ endif()
 if(NOT TARGET helix_rod_core)
   find_package(Eigen3 REQUIRED)
   find_package(GSL REQUIRED)
-  get_filename_component(HELIX_ROD_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
-  file(GLOB_RECURSE HELIX_ROD_BENCH_CORE_SOURCES CONFIGURE_DEPENDS ${HELIX_ROD_ROOT}/src/core/*.cpp)
-  add_library(helix_rod_core STATIC ${HELIX_ROD_BENCH_CORE_SOURCES})
-  target_include_directories(helix_rod_core PUBLIC ${HELIX_ROD_ROOT}/include)
-  target_include_directories(helix_rod_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR})
-  target_link_libraries(helix_rod_core GSL::gsl GSL::gslcblas)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/../cmake/helix_rod_sources.cmake)
+  helix_rod_core_libraries(STATIC)
 endif()
 
 if(DEFINED CATKIN_PACKAGE_BIN_DESTINATION)
@@ -41,20 +37,20 @@ set(HELIX_ROD_BENCH_OPT $<$<OR:$<CONFIG:Debug>,$<CONFIG:>>:-O2>)
 # Reports of the other issues (evr_*.cpp: a function each, called from error_vs_runtime's main).
 file(GLOB HELIX_ROD_EVR_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/evr_*.cpp)
 add_executable(error_vs_runtime error_vs_runtime.cpp ${HELIX_ROD_EVR_SOURCES})
-target_link_libraries(error_vs_runtime helix_rod_core)
+target_link_libraries(error_vs_runtime helix_rod_reference)
 target_compile_options(error_vs_runtime PRIVATE ${HELIX_ROD_BENCH_OPT})
 install(TARGETS error_vs_runtime RUNTIME DESTINATION ${HELIX_ROD_BENCH_BIN_DESTINATION})
 
 # The clamped rod's report alone (issue 9, docs/clamped.md): evr_clamped --out docs
 add_executable(evr_clamped evr_clamped.cpp)
 target_compile_definitions(evr_clamped PRIVATE HELIX_ROD_EVR_CLAMPED_MAIN)
-target_link_libraries(evr_clamped helix_rod_core)
+target_link_libraries(evr_clamped helix_rod_reference)
 target_compile_options(evr_clamped PRIVATE ${HELIX_ROD_BENCH_OPT})
 
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(bench_core bench_core.cpp)
-  target_link_libraries(bench_core helix_rod_core benchmark::benchmark)
+  target_link_libraries(bench_core helix_rod_reference benchmark::benchmark)
   target_compile_options(bench_core PRIVATE ${HELIX_ROD_BENCH_OPT})
   install(TARGETS bench_core RUNTIME DESTINATION ${HELIX_ROD_BENCH_BIN_DESTINATION})
 else()
@@ -65,5 +61,5 @@ endif()
 #   scripts/make_stability_doc.sh   (or: stability_table --fuzz-log /tmp/helix_rod_fuzz/fuzz.log --out docs/stability.md)
 add_executable(stability_table stability_table.cpp)
 target_include_directories(stability_table PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../test/core)
-target_link_libraries(stability_table helix_rod_core)
+target_link_libraries(stability_table helix_rod_reference)
 target_compile_options(stability_table PRIVATE ${HELIX_ROD_BENCH_OPT})

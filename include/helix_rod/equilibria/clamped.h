@@ -57,8 +57,8 @@
 
 #include "helix_rod/equilibria/elliptic.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/equilibria/state.h"
 #include "helix_rod/geometry/centerline.h"
-#include "helix_rod/reference/cosserat.h"
 
 namespace helix_rod {
 

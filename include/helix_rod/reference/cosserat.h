@@ -15,16 +15,9 @@
 #include <vector>
 
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/equilibria/state.h"  // CosseratState
 
 namespace helix_rod {
-
-/// Rod state at one arc length: position, material frame (columns d1, d2, d3 = tangent), internal n and m.
-struct CosseratState {
-  Vec3 r = Vec3::Zero();
-  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-  Vec3 n = Vec3::Zero();
-  Vec3 m = Vec3::Zero();
-};
 
 enum class Stepper { RK8PD, RKF45, RK4 };
 

@@ -3,7 +3,7 @@
  * @brief Which equilibrium a real rod shows: the exact second-variation (conjugate-point) stability test of a
  * static, isotropic Kirchhoff rod (docs/stability_of_equilibria.md). ROS-free: Eigen + GSL.
  *
- * Input: the rod (stiffnesses A, C and length L) and the equilibrium's state at the base s = 0 (cosserat.h
+ * Input: the rod (stiffnesses A, C and length L) and the equilibrium's state at the base s = 0 (state.h
  * CosseratState: position r, material frame D = [d1 d2 d3], internal force n, internal moment m(0) about r(0);
  * physics.md §2, §10). The equilibrium along s is either integrated (the nonlinear Kirchhoff equations together
  * with their linearisation, GSL rk8pd) or, when a StateEvaluator is given, taken from it (a closed form).
@@ -38,7 +38,7 @@
 #include <vector>
 
 #include "helix_rod/equilibria/helix.h"
-#include "helix_rod/reference/cosserat.h"
+#include "helix_rod/equilibria/state.h"
 
 namespace helix_rod {
 
