@@ -67,4 +67,8 @@ double shapeExtent(const DrawableShape& shape);
 /// Applies the level of detail (see the file comment) to @p plan: fewer sides, or a line.
 void levelOfDetail(const DrawableShape& shape, const SceneOptions& opt, ScenePlan* plan);
 
+/// Samples of the centerline as a Path (and where a sampled configuration's self-contact and tension are checked):
+/// opt.fixed_samples without adaptive sampling, else the plan's, but never the cylinder's 2 (at least min_samples).
+std::size_t pathSamples(const DrawableShape& shape, const SceneOptions& opt);
+
 }  // namespace helix_rod

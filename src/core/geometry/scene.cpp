@@ -82,4 +82,10 @@ ScenePlan planScene(const DrawableShape& shape, const SceneOptions& opt) {
   return plan;
 }
 
+std::size_t pathSamples(const DrawableShape& shape, const SceneOptions& opt) {
+  if (!opt.adaptive) return opt.fixed_samples;
+  const ScenePlan plan = planScene(shape, opt);
+  return plan.cylinder ? std::max<std::size_t>(opt.min_samples, 2) : plan.samples;
+}
+
 }  // namespace helix_rod
