@@ -38,7 +38,9 @@ include(cmake/helix_rod_sources.cmake)
 helix_rod_core_libraries()
 
 # --- ROS node --------------------------------------------------------------------------------------
-add_library(helix_rod_ros src/node/rod_node.cpp src/node/conversions.cpp src/node/constants_topic.cpp)
+add_library(helix_rod_ros src/node/rod_node.cpp src/node/parameters.cpp src/node/frame_resolver.cpp
+  src/node/tf_output.cpp src/node/display.cpp src/node/markers.cpp src/node/diagnostics.cpp src/node/solve_service.cpp
+  src/node/conversions.cpp src/node/constants_topic.cpp)
 target_include_directories(helix_rod_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(helix_rod_ros helix_rod_core ${catkin_LIBRARIES})
 add_dependencies(helix_rod_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
@@ -83,6 +85,9 @@ if(CATKIN_ENABLE_TESTING)
   endif()
   catkin_add_gtest(test_core ${HELIX_ROD_CORE_TESTS})
   target_link_libraries(test_core helix_rod_reference ${GTEST_MAIN_LIBRARIES})
+  # The parameter tables against cfg/HelixRod.cfg (no master needed).
+  catkin_add_gtest(test_parameters test/node/test_parameters.cpp)
+  target_link_libraries(test_parameters helix_rod_ros ${GTEST_MAIN_LIBRARIES})
   add_rostest_gtest(test_node test/node/test_node.test test/node/test_node.cpp test/node/constants_message.cpp)
   target_link_libraries(test_node helix_rod_ros helix_rod_reference ${catkin_LIBRARIES})
   add_dependencies(test_node ${PROJECT_NAME}_generate_messages_cpp)

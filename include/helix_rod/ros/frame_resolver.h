@@ -1,0 +1,73 @@
+/**
+ * @file frame_resolver.h
+ * @brief Inputs into the base frame: checks each input message (finite, a unit quaternion) and expresses it in
+ *        base_frame through tf, as the follower's Load. The only class that listens to tf; its listener starts with
+ *        the first input (or request) in a frame other than base_frame.
+ *
+ * A wrench is only rotated (what tf2's doTransform for WrenchStamped does): the torque is about the tip point,
+ * which moves with the solution, so no r x F term is added (README "Conventions"). A tip pose takes the whole
+ * transform. An axial load and the constants must be given in the base frame (their axis is +z there).
+ */
+#pragma once
+
+#include <geometry_msgs/Pose.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/WrenchStamped.h>
+#include <ros/time.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "helix_rod/AxialLoad.h"
+#include "helix_rod/follow/rod_follower.h"
+#include "helix_rod/ros/constants_topic.h"
+
+namespace helix_rod {
+
+class FrameResolver {
+ public:
+  /// @p base_frame is fixed while the node runs; @p timeout [s] is how long a lookup waits (tf_timeout).
+  FrameResolver(const std::string& base_frame, double timeout);
+  FrameResolver(const FrameResolver&) = delete;
+  FrameResolver& operator=(const FrameResolver&) = delete;
+
+  void setTimeout(double timeout);
+  const std::string& baseFrame() const { return base_; }
+
+  /// A wrench (WRENCH): finite, rotated into the base frame. False: @p error says why.
+  bool toLoad(const geometry_msgs::WrenchStamped& w, Load* load, std::string* error);
+  /// A held tip (TIP_POSE): a checked pose (checkedPose) carried into the base frame by the whole transform.
+  bool toLoad(const geometry_msgs::PoseStamped& p, Load* load, std::string* error);
+  /// An axial load (AXIAL): finite, in the base frame.
+  bool toLoad(const AxialLoad& a, Load* load, std::string* error);
+  /// The paper's constants (CONSTANTS): in the base frame (finiteness is the core's check).
+  bool toLoad(const ConstantsInput& c, Load* load, std::string* error);
+
+  /// The rigid transform base_frame <- @p frame at @p stamp as a pose (identity for an empty frame or the base
+  /// frame; starts the tf listener on first use). False: @p error, naming @p what cannot be expressed.
+  bool lookupToBase(const std::string& frame, const ros::Time& stamp, const std::string& what, Pose* T,
+                    std::string* error);
+
+  /// A pose message checked: finite, a unit quaternion (within kQuaternionTolerance; then normalised).
+  static bool checkedPose(const geometry_msgs::Pose& m, Pose* out, std::string* error);
+  /// How far a unit quaternion may be off unit length before a pose is refused.
+  static constexpr double kQuaternionTolerance = 1e-3;
+
+ private:
+  bool inBaseFrame(const std::string& frame) const { return frame.empty() || frame == base_; }
+
+  const std::string base_;
+  tf2_ros::Buffer buffer_;
+  std::mutex mutex_;  ///< guards timeout_, listener_, listener_start_
+  double timeout_;
+  /// Made with the first input (or request) in a frame other than base_frame: until then the node's own
+  /// transforms would be all it hears on /tf, and receiving them costs CPU on every send.
+  std::unique_ptr<tf2_ros::TransformListener> listener_;
+  ros::WallTime listener_start_;
+  static constexpr double kFirstLookupWait = 1.0;  ///< [s] lookups wait at least this long while the buffer fills
+};
+
+}  // namespace helix_rod

@@ -1,0 +1,45 @@
+/**
+ * @file markers.h
+ * @brief What ~markers shows: DELETEALL, the tube (one closed TRIANGLE_LIST, a LINE_STRIP for a rod thinner than a
+ *        pixel, or one CYLINDER for a straight rod; scene.h plans which), the label, the ghosts of publish_branches.
+ */
+#pragma once
+
+#include <std_msgs/Header.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <string>
+#include <vector>
+
+#include "helix_rod/RodConfiguration.h"
+#include "helix_rod/follow/rod_follower.h"
+#include "helix_rod/geometry/centerline.h"
+#include "helix_rod/geometry/drawable.h"
+#include "helix_rod/params/node_parameters.h"
+
+namespace helix_rod {
+
+/// Storage reused from one drawing to the next, and the last simplification said.
+struct MarkerBuffers {
+  std::vector<CenterlineSample> samples;
+  std::vector<Vec3> vertices;
+  std::string last_warning;
+};
+
+/**
+ * @brief DELETEALL (the set of markers may shrink), the tube of @p shape (publish_tube; ns "tube", id 0) and the
+ * label @p label above @p label_at (publish_labels; ns "label") into @p arr. A simplification made to stay within the
+ * vertex budget is logged (as @p name) when it differs from the last one.
+ */
+void addRodMarkers(const DrawableShape& shape, const NodeParameters& p, const std_msgs::Header& h,
+                   const std::string& label, const Vec3& label_at, const std::string& name, MarkerBuffers* buffers,
+                   visualization_msgs::MarkerArray* arr);
+
+/// The ghosts (ns "branches"): thin translucent tubes, 0.4 of the diameter, green stable, red unstable.
+void addGhostMarkers(const std::vector<Ghost>& ghosts, const NodeParameters& p, const std_msgs::Header& h,
+                     visualization_msgs::MarkerArray* arr);
+
+/// The label's text: radius, turns and load (helix), the range of rho (general), |n| and |m(0)| (clamped).
+std::string labelText(const RodConfiguration& c);
+
+}  // namespace helix_rod
