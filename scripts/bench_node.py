@@ -507,17 +507,18 @@ def restart_node(procs, extra_args):
 
 # --- callgrind profile --------------------------------------------------------------------------------------
 PARTS = [  # (label, substring of the demangled function name); inclusive instructions, every caller
-    ("wrench callback, all of it", "helix_rod::RodNode::wrenchCallback("),
+    ("wrench callback, all of it", "helix_rod::RodNode::onInput<geometry_msgs::WrenchStamped_"),
     ("core solve, every branch (solveWrench)", "helix_rod::solveWrench("),
     ("continuation (followBranch)", "helix_rod::followBranch("),
     ("stability verdict of the answered branch (helixStability)", "helix_rod::helixStability("),
-    ("configuration message (toConfigurationMsg)", "helix_rod::toConfigurationMsg(helix_rod::HelixBranch"),
+    ("configuration report (helixReport)", "helix_rod::helixReport("),
+    ("configuration message, a copy of the report (toConfigurationMsg)", "helix_rod::toConfigurationMsg("),
     ("of which the self-contact scan (helixSelfContact)", "helix_rod::helixSelfContact("),
-    ("tf lookup of the wrench's frame (toBaseFrame)", "helix_rod::RodNode::toBaseFrame("),
+    ("tf lookup of the wrench's frame (FrameResolver::toLoad)", "helix_rod::FrameResolver::toLoad(geometry_msgs::WrenchStamped_"),
     ("tf send (sendTransform, at most 100 Hz)", "tf2_ros::TransformBroadcaster::sendTransform("),
     ("tf listener receiving /tf", "tf2_ros::TransformListener::subscription_callback"),
-    ("display: Path and markers (requestDraw)", "helix_rod::RodNode::requestDraw("),
-    ("diagnostics (at most 1 Hz when OK)", "helix_rod::RodNode::publishDiagnostics("),
+    ("display: Path and markers (Display::request)", "helix_rod::Display::request("),
+    ("diagnostics (at most 1 Hz when OK)", "helix_rod::Diagnostics::ok("),
     ("every ros::Publisher::publish (serialise, queue)", "ros::Publisher::publish(boost::function"),
     ("relay callback, all of it", "Relay::callback("),
     ("callback threads (AsyncSpinner)", "ros::AsyncSpinnerImpl::threadFunc("),
@@ -817,7 +818,7 @@ def profile_reading(prof):
     sc = part("of which the self-contact scan (helixSelfContact)")
     return [
         "Reading: of the wrench callback's %.0f instructions, the core solve of every branch takes %.0f %%, the "
-        "continuation %.0f %%, the stability verdict %.0f %%, the configuration message %.0f %% (%.0f %% is the "
+        "continuation %.0f %%, the stability verdict %.0f %%, the configuration report %.0f %% (%.0f %% is the "
         "self-contact scan alone: "
         "`helixSelfContact` in equilibria/general.cpp, the exact minimum from one Newton root per turn; it took "
         "46667 instructions with 257 samples and a golden section before), the tf lookup of a wrench in the base frame %.0f %% (none is done), "
@@ -827,10 +828,10 @@ def profile_reading(prof):
         "load comes in another frame, diagnostics OK at most once a second." % (
             cb, pct(part("core solve, every branch (solveWrench)")), pct(part("continuation (followBranch)")),
             pct(part("stability verdict of the answered branch (helixStability)")),
-            pct(part("configuration message (toConfigurationMsg)")), pct(sc),
-            pct(part("tf lookup of the wrench's frame (toBaseFrame)")),
+            pct(part("configuration report (helixReport)")), pct(sc),
+            pct(part("tf lookup of the wrench's frame (FrameResolver::toLoad)")),
             pct(part("tf send (sendTransform, at most 100 Hz)")),
-            pct(part("display: Path and markers (requestDraw)")))]
+            pct(part("display: Path and markers (Display::request)")))]
 
 
 def write_report(a, R, tf_cmp, cpu, nproc, load0, load1, lod=None, prof=None):

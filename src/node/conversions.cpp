@@ -2,21 +2,21 @@
 
 namespace helix_rod {
 
-geometry_msgs::Point toPointMsg(const Vec3& v) {
-  geometry_msgs::Point m;
+namespace {
+/// A message with fields x, y, z (Point, Vector3) from @p v.
+template <class Message>
+Message xyzMsg(const Vec3& v) {
+  Message m;
   m.x = v.x();
   m.y = v.y();
   m.z = v.z();
   return m;
 }
+}  // namespace
 
-geometry_msgs::Vector3 toVector3Msg(const Vec3& v) {
-  geometry_msgs::Vector3 m;
-  m.x = v.x();
-  m.y = v.y();
-  m.z = v.z();
-  return m;
-}
+geometry_msgs::Point toPointMsg(const Vec3& v) { return xyzMsg<geometry_msgs::Point>(v); }
+
+geometry_msgs::Vector3 toVector3Msg(const Vec3& v) { return xyzMsg<geometry_msgs::Vector3>(v); }
 
 Vec3 fromMsg(const geometry_msgs::Vector3& v) { return Vec3(v.x, v.y, v.z); }
 
@@ -50,58 +50,22 @@ geometry_msgs::Wrench toWrenchMsg(const Vec3& force, const Vec3& torque) {
 RodConfiguration toConfigurationMsg(const RodReport& r, const std_msgs::Header& header) {
   RodConfiguration c;
   c.header = header;
+#define HELIX_ROD_COPY(field) c.field = r.field;
+  HELIX_ROD_REPORT_MESSAGE_FIELDS(HELIX_ROD_COPY)
+#undef HELIX_ROD_COPY
   c.status = static_cast<uint8_t>(r.status);
-  c.message = r.message;
-  c.radius = r.radius;
-  c.theta = r.theta;
-  c.helix_angle = r.helix_angle;
-  c.pitch = r.pitch;
-  c.turns = r.turns;
-  c.curvature = r.curvature;
-  c.torsion = r.torsion;
-  c.twist_rate = r.twist_rate;
-  c.axial_force = r.axial_force;
-  c.axial_moment = r.axial_moment;
-  c.twist_moment = r.twist_moment;
   c.chi = static_cast<int8_t>(r.chi);
   c.handedness = static_cast<int8_t>(r.handedness);
-  c.tension = r.tension;
-  c.a = r.a;
-  c.l = r.l;
-  c.m = r.m;
-  c.p = r.p;
-  c.roots = r.roots;
+  c.branch_index = static_cast<uint32_t>(r.branch_index);
+  c.branch_count = static_cast<uint32_t>(r.branch_count);
+  c.iterations = static_cast<uint32_t>(r.iterations);
+  c.boundary = static_cast<uint8_t>(r.boundary);
+  c.stability = static_cast<uint8_t>(r.stability);
   c.axis_point = toPointMsg(r.axis_point);
   c.axis_direction = toVector3Msg(r.axis_direction);
   c.tip_pose = toPoseMsg(r.tip_pose);
   c.base_pose = toPoseMsg(r.base_pose);
-  c.residual = r.residual;
-  c.solve_time = r.solve_time;
-  c.branch_index = static_cast<uint32_t>(r.branch_index);
-  c.branch_count = static_cast<uint32_t>(r.branch_count);
-  c.method = r.method;
-  c.beta = r.beta;
-  c.energy = r.energy;
-  c.fold = r.fold;
-  c.fold_measure = r.fold_measure;
-  c.branch_lost = r.branch_lost;
-  c.length = r.length;
-  c.diameter = r.diameter;
-  c.bending_strain = r.bending_strain;
-  c.iterations = static_cast<uint32_t>(r.iterations);
-  c.self_contact = r.self_contact;
-  c.contact_distance = r.contact_distance;
-  c.k2 = r.k2;
-  c.period = r.period;
-  c.rho_min = r.rho_min;
-  c.rho_max = r.rho_max;
-  c.boundary = static_cast<uint8_t>(r.boundary);
   c.base_wrench = toWrenchMsg(r.base_force, r.base_moment);
-  c.stability = static_cast<uint8_t>(r.stability);
-  c.conjugate_point = r.conjugate_point;
-  c.stability_margin = r.stability_margin;
-  c.stability_note = r.stability_note;
-  c.snapped = r.snapped;
   return c;
 }
 

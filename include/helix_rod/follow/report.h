@@ -62,6 +62,26 @@ struct RodReport {
   bool snapped = false;
 };
 
+/// The RodReport fields a HelixBranch has under the same name (helixReport copies them).
+#define HELIX_ROD_BRANCH_FIELDS(X)                                                                                 \
+  X(radius) X(theta) X(helix_angle) X(pitch) X(turns) X(curvature) X(torsion) X(twist_rate) X(axial_force)         \
+  X(axial_moment) X(twist_moment) X(chi) X(handedness) X(tension) X(a) X(l) X(m) X(p) X(axis_point)                \
+  X(axis_direction) X(tip_pose) X(base_pose) X(residual) X(beta) X(energy) X(fold_measure)
+
+/// The RodReport fields a ClampedSummary has under the same name (clampedReport copies them; the helix fields are 0
+/// unless the equilibrium is an exact helix).
+#define HELIX_ROD_CLAMPED_SUMMARY_FIELDS(X)                                                                        \
+  X(axis_point) X(axis_direction) X(axial_force) X(axial_moment) X(twist_moment) X(twist_rate) X(radius) X(theta)  \
+  X(helix_angle) X(pitch) X(turns) X(torsion) X(chi) X(handedness) X(tension)
+
+/// The RodReport fields RodConfiguration has under the same name and type (the node's conversion copies them).
+#define HELIX_ROD_REPORT_MESSAGE_FIELDS(X)                                                                         \
+  X(message) X(radius) X(theta) X(helix_angle) X(pitch) X(turns) X(curvature) X(torsion) X(twist_rate)             \
+  X(axial_force) X(axial_moment) X(twist_moment) X(tension) X(a) X(l) X(m) X(p) X(roots) X(residual) X(solve_time) \
+  X(method) X(beta) X(energy) X(fold) X(fold_measure) X(branch_lost) X(length) X(diameter) X(bending_strain)       \
+  X(self_contact) X(contact_distance) X(k2) X(period) X(rho_min) X(rho_max) X(conjugate_point) X(stability_margin) \
+  X(stability_note) X(snapped)
+
 /// A helix branch of a rod of diameter @p diameter: every field of the branch, self-contact in closed form
 /// (helixSelfContact), the base wrench n(0) = F, m(0) = M + r(L) x F, boundary FREE, method "direct", no verdict.
 /// branch_index, branch_count, solve_time and message are left to the caller.

@@ -25,34 +25,11 @@ RodReport baseReport(Status status, double length, double diameter) {
 
 RodReport helixReport(const HelixBranch& b, double diameter) {
   RodReport c = baseReport(b.status, b.length, diameter);
-  c.radius = b.radius;
-  c.theta = b.theta;
-  c.helix_angle = b.helix_angle;
-  c.pitch = b.pitch;
-  c.turns = b.turns;
-  c.curvature = b.curvature;
-  c.torsion = b.torsion;
-  c.twist_rate = b.twist_rate;
-  c.axial_force = b.axial_force;
-  c.axial_moment = b.axial_moment;
-  c.twist_moment = b.twist_moment;
-  c.chi = b.chi;
-  c.handedness = b.handedness;
-  c.tension = b.tension;
-  c.a = b.a;
-  c.l = b.l;
-  c.m = b.m;
-  c.p = b.p;
+#define HELIX_ROD_COPY(field) c.field = b.field;
+  HELIX_ROD_BRANCH_FIELDS(HELIX_ROD_COPY)
+#undef HELIX_ROD_COPY
   c.roots.assign(b.roots.begin(), b.roots.end());
-  c.axis_point = b.axis_point;
-  c.axis_direction = b.axis_direction;
-  c.tip_pose = b.tip_pose;
-  c.base_pose = b.base_pose;
-  c.residual = b.residual;
-  c.beta = b.beta;
-  c.energy = b.energy;
   c.fold = b.root_type == RootType::FOLD;
-  c.fold_measure = b.fold_measure;
   c.bending_strain = 0.5 * b.curvature * diameter;
   const SelfContact sc = helixSelfContact(b, diameter);
   c.self_contact = sc.contact;
@@ -116,12 +93,9 @@ RodReport clampedReport(const ClampedEquilibrium& e, Boundary boundary, const st
   r.base_moment = e.base_moment;
   r.tip_pose = e.tip_pose;
   const ClampedSummary s = clampedSummary(e, samples, diameter);
-  r.axis_point = s.axis_point;
-  r.axis_direction = s.axis_direction;
-  r.axial_force = s.axial_force;
-  r.axial_moment = s.axial_moment;
-  r.twist_moment = s.twist_moment;
-  r.twist_rate = s.twist_rate;
+#define HELIX_ROD_COPY(field) r.field = s.field;
+  HELIX_ROD_CLAMPED_SUMMARY_FIELDS(HELIX_ROD_COPY)
+#undef HELIX_ROD_COPY
   r.a = e.constants.a;
   r.l = e.constants.l;
   r.m = e.constants.m;
@@ -138,17 +112,6 @@ RodReport clampedReport(const ClampedEquilibrium& e, Boundary boundary, const st
     r.rho_min = c.curve.rho_min;
     r.rho_max = c.curve.rho_max;
   }
-  if (s.helix) {
-    r.theta = s.theta;
-    r.helix_angle = s.helix_angle;
-    r.radius = s.radius;
-    r.chi = s.chi;
-    r.pitch = s.pitch;
-    r.turns = s.turns;
-    r.torsion = s.torsion;
-    r.handedness = s.handedness;
-  }
-  r.tension = s.tension;
   r.self_contact = s.contact.contact;
   r.contact_distance = s.contact.distance;
   return r;
