@@ -507,7 +507,7 @@ def restart_node(procs, extra_args):
 
 # --- callgrind profile --------------------------------------------------------------------------------------
 PARTS = [  # (label, substring of the demangled function name); inclusive instructions, every caller
-    ("wrench callback, all of it", "helix_rod::RodNode::onInput<geometry_msgs::WrenchStamped_"),
+    ("wrench callback, all of it", "helix_rod::RodNode::subscribeInput<geometry_msgs::WrenchStamped_"),
     ("core solve, every branch (solveWrench)", "helix_rod::solveWrench("),
     ("continuation (followBranch)", "helix_rod::followBranch("),
     ("stability verdict of the answered branch (helixStability)", "helix_rod::helixStability("),

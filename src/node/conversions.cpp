@@ -1,5 +1,7 @@
 #include "helix_rod/ros/conversions.h"
 
+#include <utility>
+
 namespace helix_rod {
 
 namespace {
@@ -47,10 +49,10 @@ geometry_msgs::Wrench toWrenchMsg(const Vec3& force, const Vec3& torque) {
   return w;
 }
 
-RodConfiguration toConfigurationMsg(const RodReport& r, const std_msgs::Header& header) {
+RodConfiguration toConfigurationMsg(RodReport r, const std_msgs::Header& header) {
   RodConfiguration c;
   c.header = header;
-#define HELIX_ROD_COPY(field) c.field = r.field;
+#define HELIX_ROD_COPY(field) c.field = std::move(r.field);
   HELIX_ROD_REPORT_MESSAGE_FIELDS(HELIX_ROD_COPY)
 #undef HELIX_ROD_COPY
   c.status = static_cast<uint8_t>(r.status);

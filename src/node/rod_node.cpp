@@ -96,7 +96,8 @@ void RodNode::publish(FollowOutcome&& o, const ros::Time& stamp, Clock::time_poi
   have_outcome_ = true;
   // Published as a shared pointer: an in-process subscriber (nodelet) gets it without a copy, and the display
   // keeps it for the label.
-  const RodConfiguration::Ptr cfg = boost::make_shared<RodConfiguration>(toConfigurationMsg(o.report, header));
+  const RodConfiguration::Ptr cfg =
+      boost::make_shared<RodConfiguration>(toConfigurationMsg(std::move(o.report), header));
   cfg->pipeline_time = secondsSince(t0);
   config_pub_.publish(cfg);
   tf_.update(o.tip, o.axis, header.stamp);
@@ -136,6 +137,8 @@ bool RodNode::applyParameters(const NodeParameters& next, std::string* why) {
   bool resolved = false, redraw = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    const Clock::time_point t0 = Clock::now();
+    const ros::Time stamp = ros::Time::now();  // a re-solved load is a new state: tf drops a repeated stamp
     const std::uint32_t changed = changedLevels(params_.get(), next);
     // The follower first: if the current load has no equilibrium on the new settings, nothing changes.
     FollowOutcome o;
@@ -154,7 +157,7 @@ bool RodNode::applyParameters(const NodeParameters& next, std::string* why) {
     display_.configure(next, redraw);
     if (resolved) {
       logWarning(o);
-      publish(std::move(o), ros::Time::now(), Clock::now());  // a new state: a new stamp (tf drops repeated ones)
+      publish(std::move(o), stamp, t0);
     } else if (have_outcome_ && (changed & kLevelTf)) {
       tf_.refresh(ros::Time::now());  // renamed frames, or publish_tf switched on
     }

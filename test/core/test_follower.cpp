@@ -92,7 +92,8 @@ TEST(Follower, FoldWithStableBranchesPreferredSnapsOrSaysNoneIsStable) {
   const FollowOutcome o = f.follow(Load::wrench(Vec3(0.0, 0.0, 5.0), kFoldTorque));
   ASSERT_TRUE(o.ok);
   EXPECT_TRUE(o.report.branch_lost);
-  const std::vector<StabilityVerdict> v = branchStabilities(f.rod(), solveWrench(f.rod(), Vec3(0, 0, 5.0), kFoldTorque));
+  const Solution sol = solveWrench(f.rod(), Vec3(0, 0, 5.0), kFoldTorque);
+  const std::vector<StabilityVerdict> v = branchStabilities(f.rod(), sol);
   EXPECT_EQ(o.report.stability, v[o.report.branch_index].stability);
   if (o.report.snapped) {
     EXPECT_EQ(o.report.stability, Stability::STABLE);
@@ -273,4 +274,10 @@ TEST(Follower, RefusedReconfigurationChangesNothing) {
   EXPECT_FALSE(resolved);
   EXPECT_DOUBLE_EQ(f.rodParameters().length, core::RodParameters().length);
   EXPECT_EQ(f.heldRod(), held);
+  core::RodParameters invalid;
+  invalid.youngs_modulus = -1.0;
+  const FollowOutcome bad = f.reconfigure(invalid, f.options(), &resolved);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_NE(bad.error.find("youngs_modulus"), std::string::npos) << bad.error;
+  EXPECT_DOUBLE_EQ(f.rodParameters().youngs_modulus, core::RodParameters().youngs_modulus);
 }

@@ -44,7 +44,8 @@ TEST(NodeParameters, DefaultsAreValidAndEveryParameterIsInOneTable) {
 }
 
 TEST(NodeParameters, InvalidValuesNameTheParameterAndItsRange) {
-  EXPECT_EQ(invalid([](NodeParameters& p) { p.samples = 1; }), "invalid parameter ~samples = 1: valid range is [2, 100000]");
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.samples = 1; }),
+            "invalid parameter ~samples = 1: valid range is [2, 100000]");
   EXPECT_EQ(invalid([](NodeParameters& p) { p.tube_sides = 257; }),
             "invalid parameter ~tube_sides = 257: valid range is [3, 256]");
   EXPECT_EQ(invalid([](NodeParameters& p) { p.chord_tolerance = 0.0; }),
@@ -83,8 +84,8 @@ TEST(NodeParameters, InvalidValuesNameTheParameterAndItsRange) {
   EXPECT_EQ(invalid([](NodeParameters& p) { p.boundary = "held"; }),
             "invalid parameter ~boundary = 'held': \"free\" (a wrench gives the helices of a free rod) or \"clamped\" "
             "(a dead load on a cantilever)");
-  EXPECT_EQ(invalid([](NodeParameters& p) { p.rod.youngs_modulus = 0.0; }).rfind("invalid parameter ~youngs_modulus", 0),
-            0u);
+  const std::string e = invalid([](NodeParameters& p) { p.rod.youngs_modulus = 0.0; });
+  EXPECT_EQ(e.rfind("invalid parameter ~youngs_modulus", 0), 0u) << e;
   EXPECT_EQ(invalid([](NodeParameters& p) { p.rod.length = -1.0; }).rfind("invalid parameter ~length", 0), 0u);
 }
 

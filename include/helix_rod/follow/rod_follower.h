@@ -46,10 +46,10 @@ struct Load {
   core::EllipticConstants constants;  ///< CONSTANTS (axis +z)
   Pose tip;                     ///< TIP_POSE: the held tip, material frame (x = d3)
 
-  static Load wrench(const Vec3& force, const Vec3& torque);
-  static Load axial(double axial_force, double axial_moment, double twist_moment);
-  static Load elliptic(const core::EllipticConstants& constants);
-  static Load tipPose(const Pose& tip);
+  static Load wrench(const Vec3& force, const Vec3& torque);  ///< a WRENCH
+  static Load axial(double axial_force, double axial_moment, double twist_moment);  ///< an AXIAL load
+  static Load elliptic(const core::EllipticConstants& constants);  ///< the paper's CONSTANTS
+  static Load tipPose(const Pose& tip);  ///< a held TIP_POSE
 };
 
 /// The follower's rules (the node's parameters of the same names).
@@ -101,7 +101,8 @@ class RodFollower {
    * @brief New rod and rules. When they change what the last load gives (a new rod, the wrench's boundary switched
    * while a wrench is followed, the verdict or ghost switches), the last load is solved again afresh (a clamped
    * load from the unloaded rod, a held tip from the straight rod); @p resolved says so and the outcome is to be
-   * published. If it has no equilibrium on the new settings, nothing changes (ok false). The followed clamped
+   * published. If it has no equilibrium on the new settings, or @p rod is invalid, nothing changes (ok false, error
+   * says why). The followed clamped
    * equilibria of the old rod (the cantilever's also of the old boundary) are dropped unless just re-solved.
    */
   FollowOutcome reconfigure(const core::RodParameters& rod, const FollowerOptions& opt, bool* resolved);

@@ -31,8 +31,9 @@ Vec3 fromMsg(const geometry_msgs::Vector3& v);
 /// A wrench message of @p force [N] and @p torque [N m].
 geometry_msgs::Wrench toWrenchMsg(const Vec3& force, const Vec3& torque);
 
-/// The configuration message of @p r (follow/report.h), stamped with @p header; pipeline_time is the caller's.
-RodConfiguration toConfigurationMsg(const RodReport& r, const std_msgs::Header& header);
+/// The configuration message of @p r (follow/report.h; its strings and roots are moved), stamped with @p header;
+/// pipeline_time is the caller's.
+RodConfiguration toConfigurationMsg(RodReport r, const std_msgs::Header& header);
 
 /// An error configuration: status and message set, every number 0 (errorReport).
 RodConfiguration errorConfiguration(Status status, const std::string& message, const std_msgs::Header& header);

@@ -126,6 +126,9 @@ void RodFollower::commit(const FollowOutcome& o, const Load& load) {
 
 FollowOutcome RodFollower::reconfigure(const core::RodParameters& rod, const FollowerOptions& opt, bool* resolved) {
   *resolved = false;
+  FollowOutcome out;
+  out.error = validate(rod);
+  if (!out.error.empty()) return out;  // the state stays
   const bool rod_changed = rod.youngs_modulus != params_.youngs_modulus ||
                            rod.poisson_ratio != params_.poisson_ratio || rod.diameter != params_.diameter ||
                            rod.length != params_.length;
@@ -136,7 +139,6 @@ FollowOutcome RodFollower::reconfigure(const core::RodParameters& rod, const Fol
   const bool reinterpret = boundary_changed && kind == Load::Kind::WRENCH;
   const bool outputs = (opt.ghosts != opt_.ghosts || opt.compute_stability != opt_.compute_stability ||
                         opt.prefer_stable != opt_.prefer_stable) && kind != Load::Kind::NONE;
-  FollowOutcome out;
   out.ok = true;
   if ((rod_changed && kind != Load::Kind::NONE) || reinterpret || outputs) {
     // Re-solve the current load on the new settings before anything changes, afresh: if it has no equilibrium
