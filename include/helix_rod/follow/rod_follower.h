@@ -121,7 +121,8 @@ class RodFollower {
 
  private:
   struct HelixChoice;
-  FollowOutcome solve(const Load& load, bool fresh);
+  FollowOutcome solve(const Load& load, bool fresh);   ///< answer(), then the state follows it
+  FollowOutcome answer(const Load& load, bool fresh);  ///< the outcome of @p load from the followed state
   FollowOutcome helixOutcome(const Solution& sol, const Load& load, bool fresh);
   bool chooseHelix(const Solution& sol, const Load& load, bool fresh, HelixChoice* c) const;
   void snapHelix(const Solution& sol, HelixChoice* c) const;

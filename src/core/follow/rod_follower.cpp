@@ -83,29 +83,30 @@ RodFollower::RodFollower(const core::RodParameters& rod, const FollowerOptions& 
 FollowOutcome RodFollower::follow(const Load& load) { return solve(load, false); }
 
 FollowOutcome RodFollower::solve(const Load& load, bool fresh) {
-  FollowOutcome o;
-  switch (load.kind) {
-    case Load::Kind::WRENCH:
-      o = opt_.clamped_wrench ? clampedWrenchOutcome(load, fresh)
-                              : helixOutcome(solveWrench(rod_, load.force, load.torque), load, fresh);
-      break;
-    case Load::Kind::TIP_POSE:
-      o = tipPoseOutcome(load, fresh);
-      break;
-    case Load::Kind::AXIAL:
-      o = helixOutcome(solveAxial(rod_, load.axial_force, load.axial_moment, load.twist_moment), load, fresh);
-      break;
-    case Load::Kind::CONSTANTS:
-      o = constantsOutcome(load.constants);
-      break;
-    case Load::Kind::NONE:
-      o.error = "no load";
-      break;
-  }
+  FollowOutcome o = answer(load, fresh);
   if (!o.ok) return o;
   last_load_ = load;
   if (!o.unchanged) commit(o, load);  // below the change tolerance: continue from the published state
   return o;
+}
+
+FollowOutcome RodFollower::answer(const Load& load, bool fresh) {
+  switch (load.kind) {
+    case Load::Kind::WRENCH:
+      if (opt_.clamped_wrench) return clampedWrenchOutcome(load, fresh);
+      return helixOutcome(solveWrench(rod_, load.force, load.torque), load, fresh);
+    case Load::Kind::TIP_POSE:
+      return tipPoseOutcome(load, fresh);
+    case Load::Kind::AXIAL:
+      return helixOutcome(solveAxial(rod_, load.axial_force, load.axial_moment, load.twist_moment), load, fresh);
+    case Load::Kind::CONSTANTS:
+      return constantsOutcome(load.constants);
+    case Load::Kind::NONE:
+      break;
+  }
+  FollowOutcome none;
+  none.error = "no load";
+  return none;
 }
 
 void RodFollower::commit(const FollowOutcome& o, const Load& load) {
