@@ -25,7 +25,9 @@
 #include "helix_rod/geometry/centerline.h"
 #include "helix_rod/reference/cosserat.h"
 #include "helix_rod/reference/discrete_rod.h"
+#include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/stability/clamped_stability.h"
 #include "helix_rod/stability/stability.h"
 
 #if defined(__has_include)
@@ -180,6 +182,113 @@ void helixStabilityBM(benchmark::State& st, std::string id) {
   }
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// The clamped rod (clamped.h): the chart, the two boundary-value problems cold and warm, and their verdicts.
+
+/// A base wrench on the paper rod, dimensionless (n L^2/A, m(0) L/A).
+struct ChartCase {
+  const char* id;
+  Vec3 n, m0;
+};
+
+const std::vector<ChartCase>& chartCases() {
+  static const std::vector<ChartCase> c = {
+      {"generic", Vec3(0.56, -3.7, 0.74), Vec3(0.08, 1.6, -2.4)},  // 3-D, tension along -y
+      {"compressed", Vec3(-12.0, 1.5, -0.7), Vec3(0.4, 2.0, -1.1)},
+      {"planar", Vec3(-2.0, 5.0, 0.0), Vec3(0.0, 0.0, 1.5)},
+      {"coil", Vec3(10.0, 0.0, 0.0), Vec3(60.0, 80.0, 0.0)},  // about 13 turns
+  };
+  return c;
+}
+
+Rod paperClampedRod() { return Rod::fromParameters(paperRod()); }
+
+ClampedRod chartOf(const ChartCase& c) {
+  const Rod rod = paperClampedRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  return clampedRod(rod, c.n * (A / (L * L)), c.m0 * (A / L));
+}
+
+void clampedRodBM(benchmark::State& st, ChartCase c) {
+  const Rod rod = paperClampedRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  const Vec3 n = c.n * (A / (L * L)), m0 = c.m0 * (A / L);
+  CollectScope collect;
+  for (auto _ : st) {
+    ClampedRod r = clampedRod(rod, n, m0);
+    benchmark::DoNotOptimize(r.u0);
+  }
+}
+
+void clampedPoseBM(benchmark::State& st, ChartCase c) {
+  const ClampedRod r = chartOf(c);
+  double s = r.rod.length;
+  CollectScope collect;
+  for (auto _ : st) {
+    const Pose P = clampedPose(r, s);
+    benchmark::DoNotOptimize(P.position.data());
+    s = s == r.rod.length ? 0.99 * s : r.rod.length;  // two arc lengths (no caching)
+  }
+}
+
+/// The clamped benchmark problems (evr_clamped's w_3d, p_3d): the load, or the pose, and 95 % of it (warm start).
+struct ClampedProblem {
+  Rod rod;
+  bool pose = false;
+  Vec3 F, M;
+  Pose tip;
+  ClampedEquilibrium previous;
+};
+
+const ClampedProblem& clampedProblem(bool pose) {
+  static ClampedProblem cache[2];
+  static bool ready[2] = {false, false};
+  ClampedProblem& p = cache[pose ? 1 : 0];
+  if (ready[pose ? 1 : 0]) return p;
+  p.rod = paperClampedRod();
+  p.pose = pose;
+  const double A = p.rod.stiffness.A, L = p.rod.length;
+  ClampedOptions o;
+  o.find_others = false;
+  if (!pose) {
+    p.F = Vec3(1.0, 2.0, -1.5) * (A / (L * L));
+    p.M = Vec3(0.5, 0.3, 1.0) * (A / L);
+    p.previous = solveClampedWrench(p.rod, 0.95 * p.F, 0.95 * p.M, o).selected;
+  } else {
+    const Vec3 rv(0.5, 0.3, -0.4);
+    p.tip = Pose{Vec3(0.6, 0.3, 0.3) * L, Quat(Eigen::AngleAxisd(rv.norm(), rv.normalized()))};
+    const Pose at{0.05 * Vec3(L, 0, 0) + 0.95 * p.tip.position, Quat::Identity().slerp(0.95, p.tip.orientation)};
+    p.previous = solveClampedPose(p.rod, at, o).selected;
+  }
+  ready[pose ? 1 : 0] = true;
+  return p;
+}
+
+void clampedSolveBM(benchmark::State& st, bool pose, bool warm) {
+  const ClampedProblem& p = clampedProblem(pose);
+  ClampedOptions o;
+  o.find_others = false;
+  CollectScope collect;
+  for (auto _ : st) {
+    const ClampedSolution s = pose ? (warm ? continueClampedPose(p.rod, p.previous, p.tip, o)
+                                           : solveClampedPose(p.rod, p.tip, o))
+                                   : (warm ? continueClampedWrench(p.rod, p.previous, p.F, p.M, o)
+                                           : solveClampedWrench(p.rod, p.F, p.M, o));
+    benchmark::DoNotOptimize(s.selected.residual);
+  }
+}
+
+/// The verdict of a clamped equilibrium: the chart of a ChartCase read as held at both ends or as a cantilever.
+void clampedStabilityBM(benchmark::State& st, ChartCase c, bool held) {
+  const ClampedEquilibrium e = clampedEquilibrium(chartOf(c));
+  const Rod rod = paperClampedRod();
+  CollectScope collect;
+  for (auto _ : st) {
+    const StabilityVerdict v = clampedStability(rod, e, clampedBoundary(held));
+    benchmark::DoNotOptimize(v.margin);
+  }
+}
+
 void cosseratBM(benchmark::State& st, Stepper stepper, double tol, std::size_t steps) {
   const Prepared& p = prepared("paper");
   const CosseratState tip = tipState(p.branch);
@@ -313,6 +422,20 @@ int main(int argc, char** argv) {
   for (const char* id : {"paper", "many_turns", "microwire", "compressed", "table1"})
     all.push_back(benchmark::RegisterBenchmark((std::string("helixStability/") + id).c_str(), helixStabilityBM,
                                                std::string(id)));
+  for (const ChartCase& c : chartCases()) {
+    all.push_back(benchmark::RegisterBenchmark((std::string("clampedRod/") + c.id).c_str(), clampedRodBM, c));
+    all.push_back(benchmark::RegisterBenchmark((std::string("clampedPose/") + c.id).c_str(), clampedPoseBM, c));
+  }
+  for (bool pose : {false, true})
+    for (bool warm : {false, true})
+      all.push_back(benchmark::RegisterBenchmark(
+          (std::string(pose ? "clampedSolvePose/" : "clampedSolveWrench/") + (warm ? "warm" : "cold")).c_str(),
+          clampedSolveBM, pose, warm));
+  for (const ChartCase& c : chartCases())
+    for (bool held : {true, false})
+      all.push_back(benchmark::RegisterBenchmark(
+          (std::string("clampedStability/") + (held ? "both_ends/" : "cantilever/") + c.id).c_str(),
+          clampedStabilityBM, c, held));
   all.push_back(benchmark::RegisterBenchmark("sampleCenterline", sampleCenterlineBM)->Arg(200));
   all.push_back(benchmark::RegisterBenchmark("buildTube", buildTubeBM)->Args({200, 16}));
   all.push_back(benchmark::RegisterBenchmark("solve+centerline+tube", solveCenterlineTubeBM)->Args({200, 16}));
@@ -332,6 +455,8 @@ int main(int argc, char** argv) {
   if (profile_iterations > 0) {
     for (benchmark::internal::Benchmark* b : all) b->Iterations(profile_iterations)->Repetitions(1);
     for (const LoadCase& lc : standardCases()) prepared(lc.id);  // fill the cache outside the collected loops
+    clampedProblem(false);
+    clampedProblem(true);
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
