@@ -6,6 +6,8 @@
 
 #include "helix_rod/equilibria/clamped.h"
 
+#include "clamped_impl.h"
+
 namespace helix_rod {
 
 namespace {
@@ -93,26 +95,9 @@ ClampedRod clampedRod(const Rod& rod, const Vec3& n, const Vec3& m0) {
 
   // ELLIPTIC: the base point of the orbit in the accurate forms of EllipticBasePoint.
   c.form = ClampedForm::ELLIPTIC;
-  const double nn = n.norm();
-  const Vec3 k = n / nn;
-  const double ryz2 = n.y() * n.y() + n.z() * n.z();
-  // 1 -+ k.x without cancellation.
-  const double om0 = n.x() > 0.0 ? ryz2 / (nn * (nn + n.x())) : 1.0 - n.x() / nn;
-  const double op0 = n.x() < 0.0 ? ryz2 / (nn * (nn - n.x())) : 1.0 + n.x() / nn;
-  EllipticBasePoint b;
-  b.p = 2.0 * nn / A;
-  b.l = m0.dot(k) / A;
-  b.m = mx / A;
-  b.g0 = k.x();
-  b.om0 = om0;
-  b.op0 = op0;
-  const Vec3 mxk = m0.cross(k);
-  b.mu2 = mxk.squaredNorm() / (A * A);
-  const Vec3 tperp(om0 * op0, -k.x() * k.y(), -k.x() * k.z());  // x - (x.k) k
-  b.w0 = m0.dot(tperp) / A;
-  b.gp = m0.dot(Vec3(0.0, -k.z(), k.y())) / A;  // m . (x X k)/A
-  b.lpm = m0.dot(Vec3(op0, k.y(), k.z())) / A;   // m . (k + x)/A
-  b.lmm = m0.dot(Vec3(-om0, k.y(), k.z())) / A;  // m . (k - x)/A
+  const detail::ChartBase<double> cb = detail::chartBase(n, m0, A);
+  const EllipticBasePoint& b = cb.b;
+  const Vec3& k = cb.k;
   c.axis = k;
   const EllipticThrough th = prepareEllipticThrough(rod.stiffness, b);
   if (!th.curve.ok) {
@@ -138,20 +123,9 @@ ClampedRod clampedRod(const Rod& rod, const Vec3& n, const Vec3& m0) {
     c.base_moment = m0;
     return c;
   }
-  // G = G_k Rz(gamma): e_z -> k, then the angle about k that best carries the elliptic frame's horizontal tangent
-  // and perpendicular moment at the base onto x_perp and m(0)_perp (each weighted by its size: the tangent's
-  // direction is lost as theta(0) -> 0, the moment's as the base nears the axis).
+  // G = G_k Rz(gamma) (clamped_impl.h).
   const Quat Gk = Quat::FromTwoVectors(Vec3::UnitZ(), k);
-  const Vec3 te = c.base_point.frame * ex;
-  const Vec3 me = ellipticMoment(c.curve, c.base_point);
-  const Vec3 tb = Gk.conjugate() * tperp;
-  const Vec3 mb = Gk.conjugate() * k.cross(mxk);  // k x (m x k) = m_perp
-  const double wm = 1.0 / std::max(m0.squaredNorm(), std::numeric_limits<double>::min());
-  // z = sum b conj(e) in the plane (complex numbers x + i y).
-  const double zr = (tb.x() * te.x() + tb.y() * te.y()) + wm * (mb.x() * me.x() + mb.y() * me.y());
-  const double zi = (tb.y() * te.x() - tb.x() * te.y()) + wm * (mb.y() * me.x() - mb.x() * me.y());
-  const double gamma = (zr == 0.0 && zi == 0.0) ? 0.0 : std::atan2(zi, zr);
-  c.to_base = (Gk * Quat(Eigen::AngleAxisd(gamma, Vec3::UnitZ()))).normalized();
+  c.to_base = detail::chartRotation(cb, m0, Gk, Vec3(c.base_point.frame * ex), ellipticMoment(c.curve, c.base_point));
   c.frame_right = (c.base_point.frame.conjugate() * c.to_base.conjugate()).normalized();
   // A base wrench is exact only to its rounding: a helix's own base wrench, rotated into a clamp frame, comes back
   // with k^2 ~ 1e-17 .. 1e-15 (theta oscillating by that much); below kHelixK2 the rod is reported as the helix (OK).
@@ -166,8 +140,7 @@ Pose clampedPose(const ClampedRod& c, double s) {
   const EllipticPhasePoint q = evaluatePhase(c.curve, c.u0 + c.curve.lambda * s);
   if (!q.ok) return Pose{};
   Pose P;
-  P.position = c.to_base * ellipticDisplacement(c.curve, c.base_point, q);
-  P.orientation = (c.to_base * q.frame * c.frame_right).normalized();
+  detail::chartPose(c.curve, c.base_point, q, c.to_base, c.frame_right, &P.position, &P.orientation);
   return P;
 }
 

@@ -1,6 +1,8 @@
 // General Kirchhoff configuration from the paper's elliptic solution: physics.md §6-§8, see elliptic.h.
 #include "helix_rod/equilibria/elliptic.h"
 
+#include "elliptic_impl.h"
+
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_sf_ellint.h>
 #include <gsl/gsl_sf_elljac.h>
@@ -17,15 +19,13 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Arguments below this (relative) are treated as exact zeros: far above GSL's Carlson lower limits
-// (~1e-103 for R_J) and far below anything a double-precision rod distinguishes.
-constexpr double kTiny = 1e-90;
-// Beyond this |u| on a homoclinic orbit (k = 1) sn^2 = tanh^2 = 1 to double precision.
-constexpr double kHomoclinicCut = 40.0;
-// Largest |lambda s| evaluated: the phase u = lambda s keeps ~1 digit per period below this.
-constexpr double kMaxPhase = 1e15;
+using detail::kMaxPhase;
+using detail::RD;
+using detail::RF;
+using detail::RJ;
+using detail::apgAndW;
 
-inline double sqr(double x) { return x * x; }
+using detail::sqr;
 inline double sgn(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 
 /// f and the magnitude of its terms (for rounding-noise estimates).
@@ -72,138 +72,6 @@ double bracketRoot(const EllipticConstants& c, double lo, double hi) {
   return x;
 }
 
-/// GSL Carlson forms with the error handler bypassed by argument checks: GSL reports a domain error (and its
-/// default handler aborts the process) for arguments outside [lolim, uplim], and loops to "too many iterations"
-/// on NaN. Arguments are scaled by a power of two (exact; the forms are homogeneous) when they are far from 1,
-/// and anything GSL would refuse returns NaN instead, which every caller turns into ok = false with a message.
-bool carlsonArgsOk(std::initializer_list<double> args) {
-  for (double a : args)
-    if (!(a >= 0.0 && std::isfinite(a))) return false;
-  return true;
-}
-/// Power-of-two scale 2^e with max(args) * 2^-e in [0.5, 1), or e = 0 when the arguments are moderate.
-int carlsonScale(std::initializer_list<double> args) {
-  double mx = 0.0;
-  for (double a : args) mx = std::max(mx, a);
-  if (!(mx > 1e-60 && mx < 1e60)) {
-    int e = 0;
-    std::frexp(mx, &e);
-    return mx > 0.0 ? e : 0;
-  }
-  return 0;
-}
-/// v * 2^(-k e / 2), exactly up to one rounding of 1/sqrt(2).
-double unscale(double v, int e, int k) {
-  if (e == 0) return v;
-  const int h = k * e;
-  const int q = (h >= 0) ? h / 2 : -((1 - h) / 2);  // floor(h / 2)
-  v = std::ldexp(v, -q);
-  return (h - 2 * q) ? v * 0.70710678118654752440 : v;
-}
-// Carlson's symmetric integrals by duplication and the fifth-order expansion of Carlson (1995, "Numerical
-// computation of real or complex elliptic integrals", Numer. Algorithms 10; DLMF 19.36.i), with his stopping rule for
-// a relative error below r = 2^-53: faster than the older forms in GSL and as accurate. Arguments are checked and
-// scaled by the wrappers below.
-constexpr double kCarlsonR = 1.1102230246251565e-16;  // 2^-53
-
-/// R_C(1, 1 + t) = atan(sqrt t)/sqrt t (t > 0), atanh(sqrt -t)/sqrt -t (-1 < t < 0), series near 0.
-double rcOnePlus(double t) {
-  if (std::fabs(t) < 1e-3) return 1.0 - t * (1.0 / 3.0 - t * (1.0 / 5.0 - t * (1.0 / 7.0 - t * (1.0 / 9.0 - t / 11.0))));
-  if (t > 0.0) {
-    const double s = std::sqrt(t);
-    return std::atan(s) / s;
-  }
-  const double s = std::sqrt(-t);
-  return std::atanh(s) / s;
-}
-
-double carlsonRF(double x0, double y0, double z0) {
-  static const double qf = 1.0 / std::pow(3.0 * kCarlsonR, 1.0 / 6.0);
-  const double A0 = (x0 + y0 + z0) / 3.0;
-  const double Q = qf * std::max({std::fabs(A0 - x0), std::fabs(A0 - y0), std::fabs(A0 - z0)});
-  double x = x0, y = y0, z = z0, A = A0, f = 1.0;  // f = 4^-m
-  while (f * Q >= std::fabs(A)) {
-    const double sx = std::sqrt(x), sy = std::sqrt(y), sz = std::sqrt(z);
-    const double lam = sx * sy + sx * sz + sy * sz;
-    A = 0.25 * (A + lam), x = 0.25 * (x + lam), y = 0.25 * (y + lam), z = 0.25 * (z + lam);
-    f *= 0.25;
-  }
-  const double X = f * (A0 - x0) / A, Y = f * (A0 - y0) / A, Z = -X - Y;
-  const double E2 = X * Y - Z * Z, E3 = X * Y * Z;
-  return (1.0 - E2 / 10.0 + E3 / 14.0 + E2 * E2 / 24.0 - 3.0 * E2 * E3 / 44.0) / std::sqrt(A);
-}
-
-double carlsonRD(double x0, double y0, double z0) {
-  static const double qf = 1.0 / std::pow(0.25 * kCarlsonR, 1.0 / 6.0);
-  const double A0 = (x0 + y0 + 3.0 * z0) / 5.0;
-  const double Q = qf * std::max({std::fabs(A0 - x0), std::fabs(A0 - y0), std::fabs(A0 - z0)});
-  double x = x0, y = y0, z = z0, A = A0, f = 1.0, sum = 0.0;
-  while (f * Q >= std::fabs(A)) {
-    const double sx = std::sqrt(x), sy = std::sqrt(y), sz = std::sqrt(z);
-    const double lam = sx * sy + sx * sz + sy * sz;
-    sum += f / (sz * (z + lam));
-    A = 0.25 * (A + lam), x = 0.25 * (x + lam), y = 0.25 * (y + lam), z = 0.25 * (z + lam);
-    f *= 0.25;
-  }
-  const double X = f * (A0 - x0) / A, Y = f * (A0 - y0) / A, Z = -(X + Y) / 3.0;
-  const double XY = X * Y, Z2 = Z * Z;
-  const double E2 = XY - 6.0 * Z2, E3 = (3.0 * XY - 8.0 * Z2) * Z, E4 = 3.0 * (XY - Z2) * Z2, E5 = XY * Z2 * Z;
-  const double ser = 1.0 - 3.0 * E2 / 14.0 + E3 / 6.0 + 9.0 * E2 * E2 / 88.0 - 3.0 * E4 / 22.0 -
-                     9.0 * E2 * E3 / 52.0 + 3.0 * E5 / 26.0;
-  return f * ser / (A * std::sqrt(A)) + 3.0 * sum;
-}
-
-double carlsonRJ(double x0, double y0, double z0, double p0) {
-  static const double qf = 1.0 / std::pow(0.25 * kCarlsonR, 1.0 / 6.0);
-  const double A0 = (x0 + y0 + z0 + 2.0 * p0) / 5.0;
-  const double delta = (p0 - x0) * (p0 - y0) * (p0 - z0);
-  const double Q =
-      qf * std::max({std::fabs(A0 - x0), std::fabs(A0 - y0), std::fabs(A0 - z0), std::fabs(A0 - p0)});
-  double x = x0, y = y0, z = z0, p = p0, A = A0, f = 1.0, f3 = 1.0, sum = 0.0;
-  while (f * Q >= std::fabs(A)) {
-    const double sx = std::sqrt(x), sy = std::sqrt(y), sz = std::sqrt(z), sp = std::sqrt(p);
-    const double lam = sx * sy + sx * sz + sy * sz;
-    const double d = (sp + sx) * (sp + sy) * (sp + sz);
-    const double e = f3 * delta / (d * d);
-    sum += f / d * rcOnePlus(e);
-    A = 0.25 * (A + lam), x = 0.25 * (x + lam), y = 0.25 * (y + lam), z = 0.25 * (z + lam), p = 0.25 * (p + lam);
-    f *= 0.25;
-    f3 *= 1.0 / 64.0;
-  }
-  const double X = f * (A0 - x0) / A, Y = f * (A0 - y0) / A, Z = f * (A0 - z0) / A, P = -0.5 * (X + Y + Z);
-  const double XYZ = X * Y * Z, P2 = P * P;
-  const double E2 = X * Y + X * Z + Y * Z - 3.0 * P2, E3 = XYZ + 2.0 * E2 * P + 4.0 * P2 * P;
-  const double E4 = (2.0 * XYZ + E2 * P + 3.0 * P2 * P) * P, E5 = XYZ * P2;
-  const double ser = 1.0 - 3.0 * E2 / 14.0 + E3 / 6.0 + 9.0 * E2 * E2 / 88.0 - 3.0 * E4 / 22.0 -
-                     9.0 * E2 * E3 / 52.0 + 3.0 * E5 / 26.0;
-  return f * ser / (A * std::sqrt(A)) + 6.0 * sum;
-}
-
-double RF(double x, double y, double z) {
-  if (!carlsonArgsOk({x, y, z})) return std::nan("");
-  const int e = carlsonScale({x, y, z});
-  if (e != 0) x = std::ldexp(x, -e), y = std::ldexp(y, -e), z = std::ldexp(z, -e);
-  const double lolim = 5.0 * std::numeric_limits<double>::min();
-  if (x + y < lolim || x + z < lolim || y + z < lolim) return std::nan("");
-  return unscale(carlsonRF(x, y, z), e, 1);  // R_F(l x) = R_F(x) / sqrt(l)
-}
-double RD(double x, double y, double z) {
-  if (!carlsonArgsOk({x, y, z})) return std::nan("");
-  const int e = carlsonScale({x, y, z});
-  if (e != 0) x = std::ldexp(x, -e), y = std::ldexp(y, -e), z = std::ldexp(z, -e);
-  const double lolim = 2.0 / std::pow(std::numeric_limits<double>::max(), 2.0 / 3.0);
-  if (x + y < lolim || z < lolim) return std::nan("");
-  return unscale(carlsonRD(x, y, z), e, 3);  // R_D(l x) = R_D(x) / l^1.5
-}
-double RJ(double x, double y, double z, double p) {
-  if (!carlsonArgsOk({x, y, z, p})) return std::nan("");
-  const int e = carlsonScale({x, y, z, p});
-  if (e != 0) x = std::ldexp(x, -e), y = std::ldexp(y, -e), z = std::ldexp(z, -e), p = std::ldexp(p, -e);
-  const double lolim = std::cbrt(5.0 * std::numeric_limits<double>::min());
-  if (x + y < lolim || x + z < lolim || y + z < lolim || p < lolim) return std::nan("");
-  return unscale(carlsonRJ(x, y, z, p), e, 3);  // R_J(l x) = R_J(x) / l^1.5
-}
-
 EllipticCurve fail(EllipticCurve c, const std::string& why) {
   EllipticCurve out;
   out.ok = false;
@@ -222,262 +90,31 @@ std::string fmt(const EllipticConstants& c) {
   return os.str();
 }
 
-double RC(double x, double y) {
-  if (!carlsonArgsOk({x, y}) || !(y > 0.0)) return std::nan("");
-  const int e = carlsonScale({x, y});
-  if (e != 0) x = std::ldexp(x, -e), y = std::ldexp(y, -e);
-  const double lolim = 5.0 * std::numeric_limits<double>::min();
-  if (x + y < lolim) return std::nan("");
-  // R_C(x, y) = R_C(1, 1 + t)/sqrt(x), t = (y - x)/x (elementary); R_C(0, y) = pi/(2 sqrt(y)).
-  const double rc = x == 0.0 ? 0.5 * kPi / std::sqrt(y) : rcOnePlus((y - x) / x) / std::sqrt(x);
-  return unscale(rc, e, 1);  // R_C(l x) = R_C(x) / sqrt(l)
-}
-
-/// T(n; r) = integral_0^r sn^2/(1 - n sn^2) = (sn^3/3) R_J(cn^2, dn^2, 1, P), P = 1 - n sn^2 (> 0), r reduced.
-double tReduced(double sn, double cn2, double dn2, double P) {
-  if (sn == 0.0) return 0.0;
-  return sn * sn * sn / 3.0 * RJ(cn2, dn2, 1.0, P);
-}
-
-/// Pi(n; r) = integral_0^r du/(1 - n sn^2) for a reduced r, P = 1 - n sn^2 given in a stable form.
-/// n >= -1: r + n T(n; r). n < -1: the cancellation of r + n T as n -> -inf (the tangent near a pole) is avoided
-/// with Pi(n) + Pi(k^2/n) = F + sqrt(c) R_C((c-1)(c-k^2), (c-n)(c-k^2/n)), c = 1/sn^2 (DLMF 19.7.8):
-///   Pi(n; r) = sn R_C(cn^2 dn^2, P P') - (k^2/n) T(k^2/n; r),  P' = 1 - (k^2/n) sn^2.
-double piReduced(double n, double k2, double r, double sn, double cn2, double dn2, double P) {
-  if (n >= -1.0) return r + (n == 0.0 ? 0.0 : n * tReduced(sn, cn2, dn2, P));
-  if (sn == 0.0) return 0.0;
-  const double kn = k2 / n, Pp = 1.0 - kn * sn * sn;
-  return sn * RC(cn2 * dn2, P * Pp) - (kn == 0.0 ? 0.0 : kn * tReduced(sn, cn2, dn2, Pp));
-}
-
-/// Pi(n; K) (complete), one_minus_n = 1 - n in a stable form.
-double piComplete(double n, double k2, double kp2, double K, double one_minus_n) {
-  if (n >= -1.0) return K + (n == 0.0 ? 0.0 : n / 3.0 * RJ(0.0, kp2, 1.0, one_minus_n));
-  const double kn = k2 / n;
-  return 0.5 * kPi / std::sqrt(one_minus_n * (1.0 - kn)) - (kn == 0.0 ? 0.0 : kn / 3.0 * RJ(0.0, kp2, 1.0, 1.0 - kn));
-}
-
-/// Jacobi sn, cn, dn of parameter m = 1 - kp^2 by the descending AGM (Bulirsch's sncndn), with the complementary
-/// modulus kp = sqrt(1 - m) given directly: near k = 1 the functions at u ~ K/2 are sensitive to 1 - m by a factor
-/// ~ 1/kp, so m itself (which rounds 1 - m to eps) is not an adequate input (gsl_sf_elljac_e takes m).
-void sncndn(double u, double kp, double* sn, double* cn, double* dn) {
-  if (kp >= 1.0) {  // k = 0
-    *sn = std::sin(u);
-    *cn = std::cos(u);
-    *dn = 1.0;
-    return;
-  }
-  if (kp < 1e-15) {  // k = 1 to O(kp^2) relative
-    *sn = std::tanh(u);
-    *cn = *dn = 1.0 / std::cosh(u);
-    return;
-  }
-  constexpr int kN = 24;
-  double a[kN], b[kN];
-  int n = 0;
-  a[0] = 1.0;
-  b[0] = kp;
-  while (std::fabs(a[n] - b[n]) > 4.0 * kEps * std::fabs(a[n] + b[n]) && n < kN - 1) {
-    a[n + 1] = 0.5 * (a[n] + b[n]);
-    b[n + 1] = std::sqrt(a[n] * b[n]);
-    ++n;
-  }
-  const double su = std::sin(u * a[n]), cu = std::cos(u * a[n]);
-  // Backward recursion on c_j = a_j tan or cot of the argument, d_j the ratio of the dn-like factors.
-  const bool tangent = std::fabs(su) < std::fabs(cu);
-  double c = a[n] * (tangent ? su / cu : cu / su), d = 1.0;
-  for (int j = n; j > 0; --j) {
-    const double r = c * c / a[j];
-    c = d * c;
-    d = (r + b[j - 1]) / (r + a[j - 1]);
-  }
-  if (tangent) {
-    *dn = kp / d;
-    *cn = *dn * (cu < 0.0 ? -1.0 : 1.0) / std::hypot(1.0, c);
-    *sn = *cn * c / kp;
-  } else {
-    *dn = d;
-    *sn = (su < 0.0 ? -1.0 : 1.0) / std::hypot(1.0, c);
-    *cn = c * *sn;
-  }
-}
-
-/// Reduction of a phase u to r in [-K, K] (u = 2 K j + r) and the Jacobi functions there. Near r = +-K they come
-/// from the quarter-period shift at e = K - |r| (exact by Sterbenz): sn = cd(e), cn = k' sd(e), dn = k' nd(e), so
-/// cn (and 1 - g, a - p g at g2) keep their relative precision at the turning point. K = inf (k = 1): no
-/// reduction; beyond kHomoclinicCut sn^2 = 1 to double precision and the rest is returned as `extra`.
-struct Reduced {
-  double r = 0.0, j = 0.0, extra = 0.0;
-  double sn = 0.0, cn = 1.0, dn = 1.0;
-};
-
-Reduced reducePhase(const EllipticCurve& cv, double u) {
-  Reduced q;
-  q.r = u;
-  if (std::isfinite(cv.K)) {
-    q.r = std::remainder(u, 2.0 * cv.K);
-    q.j = std::nearbyint((u - q.r) / (2.0 * cv.K));
-  } else if (std::fabs(u) > kHomoclinicCut) {
-    q.r = std::copysign(kHomoclinicCut, u);
-    q.extra = u - q.r;
-  }
-  if (std::isfinite(cv.K) && std::fabs(q.r) > 0.5 * cv.K) {
-    const double e = cv.K - std::fabs(q.r);
-    double se, ce, de;
-    sncndn(e, cv.kp, &se, &ce, &de);
-    q.sn = std::copysign(ce / de, q.r);
-    q.cn = cv.kp * se / de;
-    q.dn = cv.kp / de;
-  } else {
-    sncndn(q.r, cv.kp, &q.sn, &q.cn, &q.dn);
-  }
-  return q;
-}
-
-/// The quaternion of the material frame (x = d3, y = d1, z = d2) for the Euler combination (ch, sh, sum, diff).
-Quat frameOf(double ch, double sh, double sum, double diff) {
-  static const Quat qP = [] {
-    Eigen::Matrix3d P;
-    P.col(0) = Vec3::UnitZ();
-    P.col(1) = Vec3::UnitX();
-    P.col(2) = Vec3::UnitY();
-    return Quat(P);
-  }();
-  const Quat q(ch * std::cos(0.5 * sum), -sh * std::sin(0.5 * diff), sh * std::cos(0.5 * diff),
-               ch * std::sin(0.5 * sum));
-  return (q * qP).normalized();
-}
-
-/// a - p g and m - l g at a root g = A + y, from the two exact forms a - p g = (a - p A) - p y and
-/// w = (m - l A) - l y, which are tied by f(g) = 0: w^2 = (a - p g)(1 - g)(1 + g). Both values come from the one
-/// with the smaller relative rounding estimate (a - p g cancels where the orbit nears the axis, w where it nears a
-/// pole). apg_a = a - p A, w_a = m - l A, omg opg = (1 - g)(1 + g).
-void apgAndW(double p, double l, double apg_a, double w_a, double y, double omg, double opg, double* apg,
-             double* w) {
-  const double ad = apg_a - p * y;
-  const double ead = 4.0 * kEps * (std::fabs(apg_a) + std::fabs(p * y));
-  const double wd = w_a - l * y;
-  const double ewd = 4.0 * kEps * (std::fabs(w_a) + std::fabs(l * y));
-  const double s2 = omg * opg;
-  *apg = std::max(0.0, ad);
-  *w = wd;
-  if (!(s2 > 0.0)) return;
-  const double rel_d = ad > 0.0 ? ead / ad : kInf;
-  const double rel_w = wd != 0.0 ? 2.0 * ewd / std::fabs(wd) : (ewd == 0.0 ? 0.0 : kInf);
-  if (rel_w < rel_d) {
-    *apg = wd * wd / s2;
-  } else if (ad > 0.0) {
-    *w = std::copysign(std::sqrt(ad * s2), wd != 0.0 ? wd : 1.0);
-  }
-}
-
 }  // namespace
 
 double ellipticF(const EllipticConstants& c, double g) { return fTerms(c, g).f; }
 
-void ellipticHalves(EllipticCurve* c) {
-  EllipticCurve& cv = *c;
-  cv.has_halves = true;
-  if (!(cv.kp2 > 0.0)) return;  // k = 1: no periodicity, never used
-  cv.d_half = RD(0.0, cv.kp2, 1.0) / 3.0;
-  cv.t_psi_half = (cv.psi_coeff != 0.0 && cv.dg != 0.0) ? RJ(0.0, cv.kp2, 1.0, cv.apg2 / cv.apg1) / 3.0 : 0.0;
-  cv.pi_plus_half = cv.c_plus != 0.0 ? piComplete(cv.n_plus, cv.k2, cv.kp2, cv.K, cv.om2 / cv.om1) : 0.0;
-  cv.pi_minus_half = cv.c_minus != 0.0 ? piComplete(cv.n_minus, cv.k2, cv.kp2, cv.K, cv.op2 / cv.op1) : 0.0;
-}
+void ellipticHalves(EllipticCurve* c) { detail::curveHalves(c); }
 
 EllipticCurve buildEllipticCurve(const Stiffness& k, const EllipticConstants& c, const EllipticRootData& rd,
                                  bool halves) {
   EllipticCurve cv;
   cv.stiffness = k;
   cv.constants = c;
-  const double p = c.p, l = c.l, m = c.m;
-  cv.is_helix = rd.is_helix || rd.dg == 0.0;
-  const double dg = cv.is_helix ? 0.0 : rd.dg;
-  if (!cv.is_helix && !(p * rd.g31 > 0.0 && p * dg > 0.0)) return fail(cv, "degenerate roots (g3 = g1): " + fmt(c));
-  cv.g1 = rd.g1;
-  cv.g2 = cv.is_helix ? rd.g1 : rd.g2;
-  cv.g3 = rd.g3;
+  switch (detail::curveNumbers(&cv, k, c, rd, halves)) {
+    case detail::kCurveOk:
+      break;
+    case detail::kDegenerateRoots:
+      return fail(cv, "degenerate roots (g3 = g1): " + fmt(c));
+    case detail::kZeroBaseRadius:
+      return fail(cv, "degenerate: a - p g1 = 0 (zero radius at the base); " + fmt(c));
+    case detail::kIntegralsOutOfRange:
+      return fail(cv, "elliptic integrals out of range for " + fmt(c));
+    case detail::kOutOfDoubleRange:
+      return fail(cv, "constants out of double range for " + fmt(c));
+  }
   cv.roots = {cv.g1, cv.g2, cv.g3};
   std::sort(cv.roots.begin(), cv.roots.end());
-  if (cv.is_helix) {
-    cv.k2 = 0.0;
-    cv.kp2 = 1.0;
-    // lambda only converts u to s when nothing oscillates; any positive value is exact.
-    const double lam2 = std::fabs(p * rd.g31);
-    cv.lambda = 0.5 * std::sqrt(lam2 > 0.0 ? lam2 : std::fabs(p));
-  } else {
-    cv.k2 = dg / rd.g31;
-    cv.kp2 = rd.g32 / rd.g31;
-    cv.lambda = 0.5 * std::sqrt(p * rd.g31);
-  }
-  // k^2 and 1 - k^2 each from the roots where it is the small one (sncndn takes k' directly).
-  if (cv.k2 <= 0.5) {
-    cv.k2 = std::max(0.0, cv.k2);
-    cv.kp2 = 1.0 - cv.k2;
-  } else {
-    cv.kp2 = std::max(0.0, cv.kp2);
-    cv.k2 = 1.0 - cv.kp2;
-  }
-  cv.kp = std::sqrt(cv.kp2);
-  cv.dg = dg;
-  cv.om1 = rd.om1;
-  cv.op1 = rd.op1;
-  cv.om2 = cv.is_helix ? rd.om1 : rd.om2;
-  cv.op2 = cv.is_helix ? rd.op1 : rd.op2;
-  cv.apg2 = std::max(0.0, cv.is_helix ? rd.apg1 : rd.apg2);
-  cv.apg1 = cv.is_helix ? cv.apg2 : std::max(rd.apg1, cv.apg2);
-  if (!(cv.apg1 > 0.0)) return fail(cv, "degenerate: a - p g1 = 0 (zero radius at the base); " + fmt(c));
-  cv.w1 = rd.w1;
-  cv.w2 = cv.is_helix ? rd.w1 : rd.w2;
-  cv.pm_la = rd.pm_la;
-  cv.lpm = rd.lpm;
-  cv.lmm = rd.lmm;
-  cv.axis_crossing = !(cv.apg2 > kTiny * cv.apg1);
-  if (p > 0.0) {
-    cv.pole_plus = !(cv.om2 > kTiny * cv.om1);
-    cv.pole_minus = !(cv.op1 > kTiny * cv.op2);
-  } else {
-    cv.pole_plus = !(cv.om1 > kTiny * cv.om2);
-    cv.pole_minus = !(cv.op2 > kTiny * cv.op1);
-  }
-  if (cv.is_helix) cv.axis_crossing = cv.pole_plus = cv.pole_minus = false;
-  const double lam = cv.lambda;
-  cv.n_psi = p * dg / cv.apg1;
-  cv.n_plus = cv.om1 > 0.0 ? dg / cv.om1 : 0.0;
-  cv.n_minus = cv.op1 > 0.0 ? -dg / cv.op1 : 0.0;
-  cv.c_psi = cv.pm_la / (2.0 * cv.apg1);
-  cv.psi_rate = p * cv.w1 / (2.0 * cv.apg1);
-  cv.psi_coeff = cv.axis_crossing ? 0.0 : p * dg * cv.pm_la / (2.0 * lam * cv.apg1 * cv.apg1);
-  cv.c_plus = (cv.pole_plus || !(cv.om1 > 0.0)) ? 0.0 : cv.lmm / (lam * cv.om1);
-  cv.c_minus = (cv.pole_minus || !(cv.op1 > 0.0)) ? 0.0 : cv.lpm / (lam * cv.op1);
-  cv.rho_max = 2.0 / std::fabs(p) * std::sqrt(cv.apg1);
-  cv.rho_min = 2.0 / std::fabs(p) * std::sqrt(cv.apg2);
-  cv.force = 0.5 * p * k.A;
-  cv.axial_moment = l * k.A;
-  cv.twist_moment = m * k.A;
-  cv.twist_rate = m * k.A / k.C;
-  // phi(0): the base tangent is sign(psi'(0)) sin(theta1) e_psi(0) = +-sin(theta1) e_y.
-  cv.phi0 = (p * cv.w1 >= 0.0) ? 0.5 * kPi : -0.5 * kPi;
-
-  // Complete integrals over one half period of sn^2 (u in [0, K]).
-  if (cv.kp2 > 0.0) {
-    cv.K = RF(0.0, cv.kp2, 1.0);
-    cv.period = 2.0 * cv.K / lam;
-    if (halves) ellipticHalves(&cv);
-  } else {
-    cv.K = kInf;
-    cv.period = kInf;
-  }
-  if (!(std::isfinite(cv.c_plus) && std::isfinite(cv.c_minus) && std::isfinite(cv.psi_coeff) &&
-        std::isfinite(cv.lambda) && !std::isnan(cv.K) && !std::isnan(cv.d_half) && std::isfinite(cv.t_psi_half) &&
-        std::isfinite(cv.pi_plus_half) && std::isfinite(cv.pi_minus_half)))
-    return fail(cv, "elliptic integrals out of range for " + fmt(c));
-  // Every other field finite (K and period are +inf only at k = 1, by design): constants or stiffnesses far
-  // outside double range (e.g. p ~ 1e-300, A subnormal) overflow rho, u3, ...: refuse them with a message.
-  for (double x : {cv.k2, cv.kp2, cv.lambda, cv.rho_max, cv.rho_min, cv.force, cv.axial_moment, cv.twist_moment,
-                   cv.twist_rate, cv.g1, cv.g2, cv.g3, cv.n_psi, cv.n_plus, cv.n_minus, cv.c_psi, cv.psi_rate,
-                   cv.d_half, cv.apg1, cv.apg2, cv.phi0, cv.w1, cv.w2, cv.pm_la})
-    if (!std::isfinite(x)) return fail(cv, "constants out of double range for " + fmt(c));
   cv.ok = true;
   return cv;
 }
@@ -636,12 +273,7 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
 
 namespace {
 
-/// c0 + c1 y + c2 y^2 + c3 y^3 (the Taylor form of f about an anchor).
-struct Cubic {
-  double c0, c1, c2, c3;
-  double val(double y) const { return c0 + y * (c1 + y * (c2 + y * c3)); }
-  double der(double y) const { return c1 + y * (2.0 * c2 + 3.0 * y * c3); }
-};
+using Cubic = detail::CubicT<double>;
 
 /// The root of P in [lo, hi] where P is monotone with P(lo) = flo, P(hi) = fhi of opposite signs (or zero); the
 /// endpoint values are given (they are exact data), only interior points are evaluated. Newton inside the bracket,
@@ -675,6 +307,10 @@ double bracketCubic(const Cubic& P, double lo, double hi, double flo, double fhi
 }  // namespace
 
 EllipticThrough prepareEllipticThrough(const Stiffness& k, const EllipticBasePoint& b) {
+  return detail::prepareThrough(k, b, nullptr);
+}
+
+EllipticThrough detail::prepareThrough(const Stiffness& k, const EllipticBasePoint& b, AnchoredRoots<double>* roots) {
   EllipticThrough out;
   const double p = b.p, l = b.l, m = b.m, g0 = b.g0, om0 = b.om0, op0 = b.op0, mu2 = b.mu2, w0 = b.w0, gp = b.gp;
   EllipticConstants c{mu2 + p * g0, l, m, p};
@@ -699,20 +335,10 @@ EllipticThrough prepareEllipticThrough(const Stiffness& k, const EllipticBasePoi
     return out;
   }
   // Taylor coefficients of f about the anchors g0, -1, +1 (index 0, 1, 2), every one from exact data.
-  const Cubic P[3] = {
-      {gp * gp, -p * om0 * op0 - 2.0 * g0 * mu2 + 2.0 * l * w0, 2.0 * p * g0 - mu2 - l * l, p},
-      {-b.lpm * b.lpm, 2.0 * (mu2 + p * op0) + 2.0 * l * b.lpm, -2.0 * p - p * op0 - mu2 - l * l, p},
-      {-b.lmm * b.lmm, -2.0 * (mu2 - p * om0) - 2.0 * l * b.lmm, 2.0 * p + p * om0 - mu2 - l * l, p}};
-  const double off[3] = {0.0, -op0, om0};                 // anchor - g0
-  const double omA[3] = {om0, 2.0, 0.0}, opA[3] = {op0, 0.0, 2.0};
-  const double apgA[3] = {mu2, mu2 + p * op0, mu2 - p * om0};  // a - p A
-  const double wA[3] = {w0, b.lpm, -b.lmm};                    // m - l A
-  // g_A - g_B without cancellation.
-  auto anchorDiff = [&](int A, int B) {
-    if (A == B) return 0.0;
-    const double t[3][3] = {{0.0, op0, -om0}, {-op0, 0.0, -2.0}, {om0, 2.0, 0.0}};
-    return t[A][B];
-  };
+  const detail::Anchors<EllipticBasePoint> an(b);
+  const Cubic* P = an.P;
+  const double* off = an.off;
+  auto anchorDiff = [&](int A, int B) { return an.diff(A, B); };
 
   // 1. The three roots as offsets x from g0, in monotone brackets of P0: r1 <= xa <= r2 <= xb <= r3 (p > 0), and
   //    the base lies in [r1, r2] (f(g0) >= 0, f(+-1) <= 0).
@@ -800,47 +426,22 @@ EllipticThrough prepareEllipticThrough(const Stiffness& k, const EllipticBasePoi
     }
   }
   auto x = [&](int i) { return off[A[i]] + y[i]; };  // g_i - g0
-  auto gdiff = [&](int i, int j) { return anchorDiff(A[i], A[j]) + (y[i] - y[j]); };  // g_i - g_j
   if (!helix && !(x(0) <= 0.0 && x(1) >= 0.0)) {
     // Refinement moved a root across the base (it can only be by rounding): keep the bracketed values.
     for (int i = 0; i < 3; ++i) A[i] = 0, y[i] = xs[i];
   }
 
   // 3. Root data.
-  EllipticRootData rd;
-  rd.is_helix = helix;
-  rd.g1 = g0 + x(0);
-  rd.g2 = g0 + x(1);
-  rd.g3 = g0 + x(2);
-  rd.dg = gdiff(1, 0);
-  rd.g31 = gdiff(2, 0);
-  rd.g32 = gdiff(2, 1);
-  rd.om1 = std::max(0.0, omA[A[0]] - y[0]);
-  rd.op1 = std::max(0.0, opA[A[0]] + y[0]);
-  rd.om2 = std::max(0.0, omA[A[1]] - y[1]);
-  rd.op2 = std::max(0.0, opA[A[1]] + y[1]);
-  apgAndW(p, l, apgA[A[0]], wA[A[0]], y[0], rd.om1, rd.op1, &rd.apg1, &rd.w1);
-  apgAndW(p, l, apgA[A[1]], wA[A[1]], y[1], rd.om2, rd.op2, &rd.apg2, &rd.w2);
-  rd.lpm = b.lpm;
-  rd.lmm = b.lmm;
-  {
-    // p m - l a = p w - l (a - p g) at any point of the orbit: the one with the smallest terms.
-    const double cand[3][2] = {{p * w0, l * mu2}, {p * rd.w1, l * rd.apg1}, {p * rd.w2, l * rd.apg2}};
-    int best = 0;
-    for (int i = 1; i < 3; ++i)
-      if (std::fabs(cand[i][0]) + std::fabs(cand[i][1]) < std::fabs(cand[best][0]) + std::fabs(cand[best][1])) best = i;
-    rd.pm_la = cand[best][0] - cand[best][1];
-  }
+  detail::AnchoredRoots<double> ar;
+  ar.helix = helix;
+  for (int i = 0; i < 3; ++i) ar.A[i] = A[i], ar.y[i] = y[i];
+  if (roots) *roots = ar;
+  const EllipticRootData rd = detail::rootDataOf(b, an, ar);
   out.curve = buildEllipticCurve(k, c, rd, false);
   if (!out.curve.ok) return out;
   // 4. The phase of the base from root differences: sn^2 = (g0 - g1)/(g2 - g1), cn^2 = (g2 - g0)/(g2 - g1).
   if (!out.curve.is_helix) {
-    const double xr1 = -x(0), xr2 = x(1), xr3 = x(2);  // g0 - g1 >= 0, g2 - g0 >= 0, g3 - g0 > 0
-    const double den = xr1 + xr2;
-    const double sn2 = den > 0.0 ? xr1 / den : 0.0, cn2 = den > 0.0 ? xr2 / den : 1.0;
-    const double dn2 = xr3 / (xr3 + xr1);
-    const double sn = std::copysign(std::sqrt(sn2), gp >= 0.0 ? 1.0 : -1.0);
-    out.u0 = sn == 0.0 ? 0.0 : sn * RF(cn2, dn2, 1.0);
+    out.u0 = detail::basePhase(b, an, ar);
     if (!std::isfinite(out.u0)) {
       out.curve = fail(out.curve, "the base sits at the saddle of a homoclinic orbit: phase not finite " + fmt(c));
       return out;
@@ -849,107 +450,10 @@ EllipticThrough prepareEllipticThrough(const Stiffness& k, const EllipticBasePoi
   return out;
 }
 
-EllipticPhasePoint evaluatePhase(const EllipticCurve& cv, double u) {
-  EllipticPhasePoint q;
-  // Beyond ~1e15 radians of u the phase has no digits left: zeros, never NaN (solveConstants refuses such lengths
-  // with a message).
-  if (!cv.ok || !std::isfinite(u) || !(std::fabs(u) <= kMaxPhase)) return q;
-  const EllipticConstants& c = cv.constants;
-  const double p = c.p, lam = cv.lambda, dg = cv.dg;
-  const Reduced z = reducePhase(cv, u);
-  const double sn = z.sn, cn2 = z.cn * z.cn, dn2 = z.dn * z.dn, sn2 = sn * sn;
-  const double sj = std::fmod(z.j, 2.0) != 0.0 ? -1.0 : 1.0;  // sn(u) = sj sn(r), cn(u) = sj cn(r)
-  q.u = u;
-  q.sigma = u / lam;
-  q.cn2 = cn2;
-  // cos(theta), 1 -+ cos(theta), a - p cos(theta) without cancellation.
-  q.g = cv.g1 + dg * sn2;
-  if (p > 0.0) {
-    q.om = cv.om2 + dg * cn2;
-    q.op = cv.op1 + dg * sn2;
-  } else {
-    q.om = cv.om1 - dg * sn2;
-    q.op = cv.op2 - dg * cn2;
-  }
-  q.om = std::max(0.0, q.om);
-  q.op = std::max(0.0, q.op);
-  q.g = std::max(-1.0, std::min(1.0, q.g));
-  q.dcos = 2.0 * dg * lam * sn * z.cn * z.dn;
-  q.apg = std::max(0.0, cv.apg2 + p * dg * cn2);
-  const double j2 = 2.0 * z.j;
-  // Beyond the first half period the complete integrals are needed; a lazy curve computes them here.
-  EllipticCurve local;
-  const EllipticCurve* hv = &cv;
-  if (z.j != 0.0 && !cv.has_halves) {
-    local = cv;
-    ellipticHalves(&local);
-    hv = &local;
-  }
-  // zeta = g1 s + (dg/lambda) D(u).
-  double D = 0.0;
-  if (dg != 0.0) {
-    D = j2 * hv->d_half + z.extra;
-    if (sn != 0.0) D += sn * sn2 / 3.0 * RD(cn2, dn2, 1.0);
-  }
-  q.zeta = cv.g1 * q.sigma + dg / lam * D;
-  // psi = psi_rate s + psi_coeff T(n_psi; u), 1 - n_psi sn^2 = (a - p g)/(a - p g1).
-  double Tpsi = 0.0;
-  if (cv.psi_coeff != 0.0) {
-    Tpsi = j2 * hv->t_psi_half + tReduced(sn, cn2, dn2, q.apg / cv.apg1);
-    if (z.extra != 0.0) Tpsi += z.extra * (cv.apg1 / cv.apg2);
-  }
-  q.psi = cv.psi_rate * q.sigma + cv.psi_coeff * Tpsi;
-  // phi +- spin from Pi(n_-+; u), 1 - n_+ sn^2 = (1 - g)/(1 - g1), 1 - n_- sn^2 = (1 + g)/(1 + g1).
-  double Pp = 0.0, Pm = 0.0;
-  if (cv.c_plus != 0.0) {
-    Pp = j2 * hv->pi_plus_half + piReduced(cv.n_plus, cv.k2, z.r, sn, cn2, dn2, q.om / cv.om1);
-    if (z.extra != 0.0) Pp += z.extra * (cv.om1 / cv.om2);
-  }
-  if (cv.c_minus != 0.0) {
-    Pm = j2 * hv->pi_minus_half + piReduced(cv.n_minus, cv.k2, z.r, sn, cn2, dn2, q.op / cv.op1);
-    if (z.extra != 0.0) Pm += z.extra * (cv.op1 / cv.op2);
-  }
-  const double tw = (cv.twist_rate - c.m) * q.sigma;
-  q.sum = cv.phi0 + tw + cv.c_minus * Pm;
-  q.diff = cv.phi0 - tw + cv.c_plus * Pp;
-  // Signed radius and half-angles at the exact degeneracies (elliptic.h).
-  q.rho = 2.0 / std::fabs(p) * std::sqrt(q.apg) * (cv.axis_crossing ? sj : 1.0);
-  q.sh = std::sqrt(0.5 * q.om);
-  q.ch = std::sqrt(0.5 * q.op);
-  // A pole passage swings phi +- spin by 2 pi over a width that vanishes in the limit: the signed half-angle carries
-  // the turn. At the turning point g1 (u = 0, the middle of the swing) half of it, pi, is already done on either
-  // side; at g2 (u = K) the swing starts at the pole.
-  const double ssn = sn < 0.0 ? -1.0 : 1.0;
-  if (cv.pole_plus) {
-    q.sh *= p > 0.0 ? sj : sj * ssn;
-    if (p < 0.0) q.diff += kPi;
-  }
-  if (cv.pole_minus) {
-    q.ch *= p > 0.0 ? sj * ssn : sj;
-    if (p > 0.0) q.sum += kPi;
-  }
-  q.frame = frameOf(q.ch, q.sh, q.sum, q.diff);
-  q.ok = std::isfinite(q.psi) && std::isfinite(q.zeta) && std::isfinite(q.sum) && std::isfinite(q.diff) &&
-         q.frame.coeffs().allFinite();
-  if (!q.ok) return EllipticPhasePoint{};
-  return q;
-}
+EllipticPhasePoint evaluatePhase(const EllipticCurve& cv, double u) { return detail::phaseAt(cv, u); }
 
 Vec3 ellipticDisplacement(const EllipticCurve& cv, const EllipticPhasePoint& a, const EllipticPhasePoint& b) {
-  if (!a.ok || !b.ok) return Vec3::Zero();
-  const double p = cv.constants.p;
-  const double dpsi = b.psi - a.psi;
-  double drho = b.rho - a.rho;
-  if ((a.rho > 0.0 && b.rho > 0.0) || (a.rho < 0.0 && b.rho < 0.0)) {
-    // rho - rho_a = (2/|p|)(sqrt(apg) - sqrt(apg_a)), apg - apg_a = p dg (cn^2 - cn_a^2): no cancellation when
-    // the axis is far (rho ~ 1/p), the direct difference when both are near it.
-    const double sa = std::sqrt(a.apg), sb = std::sqrt(b.apg), S = sa + sb;
-    if (S * S > std::fabs(p * cv.dg)) drho = std::copysign(2.0 / std::fabs(p), b.rho) * (p * cv.dg * (b.cn2 - a.cn2)) / S;
-  }
-  const double sh = std::sin(0.5 * dpsi);
-  const double X = drho * std::cos(dpsi) - 2.0 * a.rho * sh * sh, Y = b.rho * std::sin(dpsi);
-  const double c = std::cos(a.psi), s = std::sin(a.psi);
-  return Vec3(X * c - Y * s, X * s + Y * c, b.zeta - a.zeta);
+  return detail::displacementOf(cv, a, b);
 }
 
 Vec3 ellipticMoment(const EllipticCurve& cv, const EllipticPhasePoint& q) {
