@@ -52,6 +52,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -123,6 +124,59 @@ double clampedMaxCurvature(const ClampedRod& c);
 /// curvature), clamped to [min_samples, max_samples].
 std::size_t clampedSampleCount(const ClampedRod& c, double tolerance, std::size_t min_samples,
                                std::size_t max_samples);
+
+// ---------------------------------------------------------------------------------------------------------------
+// The chart's derivative (issue 17)
+// ---------------------------------------------------------------------------------------------------------------
+
+/**
+ * @brief J(s) = d(pose at s)/d(base wrench) of a chart, exact to rounding, at any s: the Jacobi fields of Bretl &
+ * McCarthy (IJRR 2014) that start at the clamp with no pose variation, i.e. the matrix whose determinant decides the
+ * stability of a rod held at both ends, and the Newton matrix of CLAMPED_POSE (at s = L).
+ *
+ * Rows: dr(s) [m] (3), then dphi(s) [rad] (3), the spatial rotation vector of the frame's variation (dQ = [dphi]x Q);
+ * columns: dn [N] (3), then dm(0) [N m] (3); base-frame components.
+ *
+ * How: ELLIPTIC charts are differentiated in forward mode, with dual numbers (value and six derivatives) through the
+ * chart's own code (the same stable forms, branches and special functions, templated over the scalar), the roots of
+ * the cubic getting their derivatives by the implicit function theorem on f's Taylor form at their anchor. Charts
+ * of constant coefficients (STRAIGHT, COUPLE and the exact helix, k = 0: a perturbation splits the double root, which
+ * the helix form cannot see) use the Jacobi equations' matrix exponential in the frame turning with them.
+ * docs/clamped.md lists the accuracy measured against the Jacobi equations integrated along the chart and against
+ * central differences, zone by zone.
+ *
+ * The s-independent part is computed once (about one dual chart build); at() costs about one dual evaluation.
+ */
+class ClampedJacobian {
+ public:
+  /// Not ok.
+  ClampedJacobian() = default;
+  /// The derivative of chart @p c (which must be ok).
+  explicit ClampedJacobian(const ClampedRod& c);
+  /// Whether at() is available; else message() says why (and at() returns zeros).
+  bool ok() const;
+  /// Why not ok, else empty.
+  const std::string& message() const;
+  /// Constant coefficients (STRAIGHT, COUPLE, exact helix): the matrix exponential is used.
+  bool constantCoefficients() const;
+  /// Near a degenerate form: the extrapolation from displaced base wrenches is used (see the class comment).
+  bool displaced() const;
+  /// J(s) at any real s; @p pose (optional) the pose at s from the same computation.
+  Eigen::Matrix<double, 6, 6> at(double s, Pose* pose = nullptr) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
+};
+
+/// J(s) of chart @p c (ClampedJacobian(c).at(s)); zeros when the chart is not ok.
+Eigen::Matrix<double, 6, 6> clampedJacobian(const ClampedRod& c, double s);
+
+/**
+ * @brief d m(L)/d m(0) at fixed n (CLAMPED_WRENCH's Newton matrix and the cantilever's tip problem):
+ * m(L) = m(0) - r(L) x n, so d m(L)/d m(0) = I + [n]x dr(L)/dm(0). Zeros when the chart is not ok.
+ */
+Eigen::Matrix3d clampedTipMomentJacobian(const ClampedRod& c);
 
 // ---------------------------------------------------------------------------------------------------------------
 // The two boundary-value problems (CLAMPED_WRENCH, CLAMPED_POSE), solved over the chart

@@ -124,7 +124,7 @@ ClampedRod clampedRod(const Rod& rod, const Vec3& n, const Vec3& m0) {
     return c;
   }
   // G = G_k Rz(gamma) (clamped_impl.h).
-  const Quat Gk = Quat::FromTwoVectors(Vec3::UnitZ(), k);
+  const Quat Gk = detail::fromZ(k);
   c.to_base = detail::chartRotation(cb, m0, Gk, Vec3(c.base_point.frame * ex), ellipticMoment(c.curve, c.base_point));
   c.frame_right = (c.base_point.frame.conjugate() * c.to_base.conjugate()).normalized();
   // A base wrench is exact only to its rounding: a helix's own base wrench, rotated into a clamp frame, comes back

@@ -55,6 +55,23 @@ ChartBase<T> chartBase(const V3<T>& n, const V3<T>& m0, double A) {
   return cb;
 }
 
+/// The rotation e_z -> k (unit k): for k.z > -1/2 the smallest one, as Quat::FromTwoVectors computes it (the same
+/// floating-point operations); else the smallest one from -e_z after a half turn about x, so that it stays accurate as
+/// k -> -e_z (FromTwoVectors divides by sqrt(2 (1 + k.z)) there: a chart whose force is within 1e-8 rad of -z was
+/// wrong by 5e-9 L).
+template <class T>
+Q4<T> fromZ(const V3<T>& k) {
+  using std::sqrt;
+  const V3<T> v1 = k.normalized();
+  if (v1.z() > -0.5) {
+    const T s = sqrt((1.0 + v1.z()) * 2.0), invs = 1.0 / s;
+    return Q4<T>(s * 0.5, -v1.y() * invs, v1.x() * invs, T(0.0));
+  }
+  const T s = sqrt((1.0 - v1.z()) * 2.0), invs = 1.0 / s;
+  const Q4<T> q1(s * 0.5, v1.y() * invs, -v1.x() * invs, T(0.0));  // -e_z -> k
+  return q1 * Q4<T>(T(0.0), T(1.0), T(0.0), T(0.0));              // after e_z -> -e_z (a half turn about x)
+}
+
 /// G = G_k Rz(gamma): e_z -> k (@p Gk), then the angle about k that best carries the elliptic frame's horizontal
 /// tangent @p te and perpendicular moment @p me at the base onto x_perp and m(0)_perp (each weighted by its size: the
 /// tangent's direction is lost as theta(0) -> 0, the moment's as the base nears the axis).

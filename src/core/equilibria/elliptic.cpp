@@ -310,7 +310,8 @@ EllipticThrough prepareEllipticThrough(const Stiffness& k, const EllipticBasePoi
   return detail::prepareThrough(k, b, nullptr);
 }
 
-EllipticThrough detail::prepareThrough(const Stiffness& k, const EllipticBasePoint& b, AnchoredRoots<double>* roots) {
+EllipticThrough detail::prepareThrough(const Stiffness& k, const EllipticBasePoint& b, AnchoredRoots<double>* roots,
+                                       bool roots_only) {
   EllipticThrough out;
   const double p = b.p, l = b.l, m = b.m, g0 = b.g0, om0 = b.om0, op0 = b.op0, mu2 = b.mu2, w0 = b.w0, gp = b.gp;
   EllipticConstants c{mu2 + p * g0, l, m, p};
@@ -436,6 +437,10 @@ EllipticThrough detail::prepareThrough(const Stiffness& k, const EllipticBasePoi
   ar.helix = helix;
   for (int i = 0; i < 3; ++i) ar.A[i] = A[i], ar.y[i] = y[i];
   if (roots) *roots = ar;
+  if (roots_only) {
+    out.curve.ok = true;
+    return out;
+  }
   const EllipticRootData rd = detail::rootDataOf(b, an, ar);
   out.curve = buildEllipticCurve(k, c, rd, false);
   if (!out.curve.ok) return out;

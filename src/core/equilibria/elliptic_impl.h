@@ -12,6 +12,8 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <memory>
+#include <type_traits>
 
 #include "dual.h"
 #include "helix_rod/equilibria/elliptic.h"
@@ -652,12 +654,12 @@ typename PhaseOf<T>::type phaseAt(const Cv& cv, const T& u) {
   q.apg = vmax(T(0.0), T(cv.apg2 + p * dg * cn2));
   const double j2 = 2.0 * z.j;
   // Beyond the first half period the complete integrals are needed; a lazy curve computes them here.
-  Cv local;
+  std::unique_ptr<Cv> local;
   const Cv* hv = &cv;
   if (z.j != 0.0 && !cv.has_halves) {
-    local = cv;
-    curveHalves(&local);
-    hv = &local;
+    local.reset(new Cv(cv));
+    curveHalves(local.get());
+    hv = local.get();
   }
   // zeta = g1 s + (dg/lambda) D(u).
   T D = 0.0;
@@ -792,14 +794,19 @@ T basePhase(const B& b, const Anchors<B>& an, const AnchoredRoots<T>& ar) {
   const T den = xr1 + xr2;
   const T sn2 = den > 0.0 ? T(xr1 / den) : T(0.0), cn2 = den > 0.0 ? T(xr2 / den) : T(1.0);
   const T dn2 = xr3 / (xr3 + xr1);
-  const T sn = copysign(T(sqrt(sn2)), b.gp >= 0.0 ? 1.0 : -1.0);
+  T sn = copysign(T(sqrt(sn2)), b.gp >= 0.0 ? 1.0 : -1.0);
+  // For the derivative: by Vieta (f(g0) = g'(0)^2 = p (g0 - g1)(g2 - g0)(g3 - g0)), sn = g'(0)/sqrt(p xr2 xr3 den),
+  // smooth where the base nears the turning point g1 (sqrt(sn^2) is not differentiable at 0).
+  if (!std::is_same<T, double>::value && xr2 > 0.0 && den > 0.0) sn = b.gp / sqrt(b.p * xr2 * xr3 * den);
   return sn == 0.0 ? T(0.0) : T(sn * RF(cn2, dn2, T(1.0)));
 }
 
 }  // namespace
 
-/// prepareEllipticThrough, also returning the anchored roots it found (when @p roots is not null).
-EllipticThrough prepareThrough(const Stiffness& k, const EllipticBasePoint& b, AnchoredRoots<double>* roots);
+/// prepareEllipticThrough, also returning the anchored roots it found (when @p roots is not null). With
+/// @p roots_only it stops there: curve.ok says whether the roots were found (the curve itself is not built).
+EllipticThrough prepareThrough(const Stiffness& k, const EllipticBasePoint& b, AnchoredRoots<double>* roots,
+                               bool roots_only = false);
 
 }  // namespace detail
 }  // namespace helix_rod
