@@ -340,3 +340,16 @@ TEST(ClampedChart, BadInputIsRefusedWithAMessage) {
   bad.stiffness.C = nan;
   EXPECT_FALSE(clampedRod(bad, Vec3(1, 0, 0), Vec3::Zero()).ok);
 }
+
+TEST(ClampedChart, ForceNearMinusZ) {
+  // The rotation e_z -> k of the chart, for a force within 1e-2 .. 1e-12 rad of -z (and of +z): Quat::FromTwoVectors
+  // divides by sqrt(2 (1 + k.z)) there and lost ~1e-16 / (1 + k.z) (5e-9 L at 1e-8 rad); the chart stays at ~1e-15.
+  const Rod rod = makeRod(3.89e9, 0.25, 5e-3, 0.04);
+  for (double sz : {-1.0, 1.0})
+    for (int e = 2; e <= 12; e += 2) {
+      const double eps = std::pow(10.0, -e);
+      char name[64];
+      std::snprintf(name, sizeof name, "n along %+.0f z, off by 1e-%d", sz, e);
+      check(dimensionless(name, rod, 4.0 * Vec3(0.3 * eps, 0.8 * eps, sz), Vec3(1.3, -2.1, 0.7)), 1e-13, 1e-13);
+    }
+}
