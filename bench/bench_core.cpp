@@ -231,6 +231,27 @@ void clampedPoseBM(benchmark::State& st, ChartCase c) {
   }
 }
 
+/// The chart's derivative: built and evaluated at the tip (the Newton matrix of CLAMPED_POSE), or evaluated only
+/// (one more arc length of a built ClampedJacobian: the cost per sample of a verdict), or d m(L)/d m(0) at fixed n
+/// (CLAMPED_WRENCH's Newton matrix).
+void clampedJacobianBM(benchmark::State& st, ChartCase c, int what) {
+  const ClampedRod r = chartOf(c);
+  const ClampedJacobian built(r);
+  double s = r.rod.length;
+  CollectScope collect;
+  for (auto _ : st) {
+    if (what == 0) {
+      const ClampedJacobian J(r);
+      benchmark::DoNotOptimize(J.at(s)(0, 0));
+    } else if (what == 1) {
+      benchmark::DoNotOptimize(built.at(s)(0, 0));
+      s = s == r.rod.length ? 0.99 * s : r.rod.length;
+    } else {
+      benchmark::DoNotOptimize(clampedTipMomentJacobian(r)(0, 0));
+    }
+  }
+}
+
 /// The clamped benchmark problems (evr_clamped's w_3d, p_3d): the load, or the pose, and 95 % of it (warm start).
 struct ClampedProblem {
   Rod rod;
@@ -425,6 +446,12 @@ int main(int argc, char** argv) {
   for (const ChartCase& c : chartCases()) {
     all.push_back(benchmark::RegisterBenchmark((std::string("clampedRod/") + c.id).c_str(), clampedRodBM, c));
     all.push_back(benchmark::RegisterBenchmark((std::string("clampedPose/") + c.id).c_str(), clampedPoseBM, c));
+    all.push_back(
+        benchmark::RegisterBenchmark((std::string("clampedJacobian/") + c.id).c_str(), clampedJacobianBM, c, 0));
+    all.push_back(
+        benchmark::RegisterBenchmark((std::string("clampedJacobian.at/") + c.id).c_str(), clampedJacobianBM, c, 1));
+    all.push_back(benchmark::RegisterBenchmark((std::string("clampedTipMomentJacobian/") + c.id).c_str(),
+                                               clampedJacobianBM, c, 2));
   }
   for (bool pose : {false, true})
     for (bool warm : {false, true})

@@ -205,10 +205,13 @@ struct ClampedEquilibrium {
   double residual = 0.0;
   int iterations = 0;   ///< Newton iterations that produced it (all continuation steps)
   /// Jacobian of the scaled boundary residual with respect to the scaled unknowns at this equilibrium (3 x 3 for a
-  /// dead load: m(0) L/A; 6 x 6 for a held tip: (n L^2/A, m(0) L/A)), by forward differences or its Broyden update
-  /// along the last continuation step (an approximation to ~1e-6): the start of a warm continuation.
+  /// dead load: m(0) L/A; 6 x 6 for a held tip: (n L^2/A, m(0) L/A)): exact, from the chart's derivative
+  /// (jacobian_exact), or near a degenerate form of the chart by forward differences or their Broyden update along
+  /// the last continuation step (an approximation to ~1e-6): the start of a warm continuation.
   Eigen::Matrix<double, 6, 6> jacobian = Eigen::Matrix<double, 6, 6>::Zero();
   bool has_jacobian = false;
+  /// jacobian is exact (from the chart's derivative, ClampedJacobian), not a difference or Broyden approximation.
+  bool jacobian_exact = false;
   int jacobian_size = 0;  ///< 3 (dead load) or 6 (held tip)
   bool ok() const { return status != Status::NO_EQUILIBRIUM && status != Status::INVALID_INPUT; }
 };

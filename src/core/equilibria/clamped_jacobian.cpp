@@ -41,11 +41,10 @@ constexpr double kRegular = 1e-6;
 /// dimensionless, 0 on the form itself): the helix (k^2), the homoclinic orbit (1 - k^2), a turning point at a pole
 /// (1 -+ g), the orbit through the axis ((a - p g2)/(a - p g1)), the base at a turning point (sn^2, cn^2 of its
 /// phase), and a negligible force (p L^2).
-template <class Cv, class P>
-double regularity(const Cv& cv, const P& base, double L) {
-  const double cn2 = value(base.cn2);
+template <class Cv>
+double regularity(const Cv& cv, double sn2, double cn2, double L) {
   return std::min({value(cv.k2), value(cv.kp2), std::min(value(cv.om1), value(cv.om2)),
-                   std::min(value(cv.op1), value(cv.op2)), value(cv.apg2) / value(cv.apg1), cn2, 1.0 - cn2,
+                   std::min(value(cv.op1), value(cv.op2)), value(cv.apg2) / value(cv.apg1), sn2, cn2,
                    value(cv.constants.p) * L * L});
 }
 
@@ -57,13 +56,14 @@ EllipticBasePoint valueOf(const BasePointT<Dual<N>>& b) {
   return v;
 }
 
-enum class Built { kOk, kFail, kConstant };
+enum class Built { kOk, kFail, kConstant, kDegenerate };
 
 /// The dual chart of base wrench (n, m0) (dual inputs, seeded by the caller). kConstant: the chart has constant
-/// coefficients (straight, couple, exact helix); kFail: no chart (why).
+/// coefficients (straight, couple, exact helix); kDegenerate: its regularity is below kRegular (the build stops
+/// there, out->regularity set); kFail: no chart (why).
 template <int N>
 Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, bool all_halves, DualChart<N>* out,
-                std::string* why) {
+                std::string* why, bool stop_if_degenerate = true) {
   using D = Dual<N>;
   const Stiffness& k = rod.stiffness;
   const double A = k.A, L = rod.length;
@@ -113,6 +113,12 @@ Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, boo
     return Built::kFail;
   }
   cv.ok = true;
+  {
+    // The base's phase on its orbit: sn^2 = (g0 - g1)/(g2 - g1), cn^2 = (g2 - g0)/(g2 - g1) (values).
+    const double xr1 = -(av.off[ar.A[0]] + ar.y[0]), xr2 = av.off[ar.A[1]] + ar.y[1], den = xr1 + xr2;
+    out->regularity = regularity(cv, den > 0.0 ? xr1 / den : 0.0, den > 0.0 ? xr2 / den : 1.0, L);
+    if (stop_if_degenerate && out->regularity < kRegular) return Built::kDegenerate;
+  }
   out->u0 = basePhase(cb.b, an, ad);
   if (!std::isfinite(out->u0.v)) {
     *why = "the base sits at the saddle of a homoclinic orbit";
@@ -129,7 +135,6 @@ Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, boo
   const V3<D> te = out->base.frame * V3<D>(D(1.0), D(0.0), D(0.0));
   out->to_base = chartRotation(cb, m0, Gk, te, momentOf(cv, out->base));
   out->frame_right = (out->base.frame.conjugate() * out->to_base.conjugate()).normalized();
-  out->regularity = regularity(cv, out->base, L);
   return Built::kOk;
 }
 
@@ -222,18 +227,22 @@ bool chartDerivative(const Rod& rod, const Vec3& n, const Vec3& m0, bool vary_fo
     DualChart<6> ch;
     b = buildDual<6>(rod, nd, md, false, &ch, &msg);
     reg = ch.regularity;
-    if (b == Built::kOk && reg >= kRegular) ok = evalDual<6>(ch, s, 0, pose, J);
+    if (b == Built::kOk) ok = evalDual<6>(ch, s, 0, pose, J);
   } else {
     V3<Dual<3>> nd, md;
     seed<3>(n, m0, &nd, &md);
     DualChart<3> ch;
     b = buildDual<3>(rod, nd, md, false, &ch, &msg);
     reg = ch.regularity;
-    if (b == Built::kOk && reg >= kRegular) ok = evalDual<3>(ch, s, 3, pose, J);
+    if (b == Built::kOk) ok = evalDual<3>(ch, s, 3, pose, J);
   }
   if (b == Built::kOk) {
-    if (!ok && why) *why = reg < kRegular ? "near a degenerate form of the chart" : "the derivative is not finite at s";
+    if (!ok && why) *why = "the derivative is not finite at s";
     return ok;
+  }
+  if (b == Built::kDegenerate) {
+    if (why) *why = "near a degenerate form of the chart (regularity " + std::to_string(reg) + ")";
+    return false;
   }
   if (b == Built::kConstant) {
     const ClampedRod c = clampedRod(rod, n, m0);
@@ -279,8 +288,9 @@ ClampedJacobian::ClampedJacobian(const ClampedRod& c) {
     if (b == detail::Built::kConstant) {
       impl->constant = true;
       impl->cj = detail::constantJacobi(c);
-    } else if (b == detail::Built::kOk && impl->chart[0].regularity < detail::kRegular) {
+    } else if (b == detail::Built::kDegenerate) {
       impl->displaced = true;
+      b = detail::Built::kOk;
       const double A = c.rod.stiffness.A, L = c.rod.length;
       Eigen::Matrix<double, 6, 1> e;
       e << 0.31, -0.53, 0.47, 0.23, -0.41, 0.37;
@@ -289,7 +299,7 @@ ClampedJacobian::ClampedJacobian(const ClampedRod& c) {
       for (int i = 0; i < 4 && b == detail::Built::kOk; ++i) {
         detail::seed<6>(c.base_force + t[i] * (A / (L * L)) * e.head<3>(), c.base_moment + t[i] * (A / L) * e.tail<3>(),
                         &nd, &md);
-        b = detail::buildDual<6>(c.rod, nd, md, true, &impl->chart[i], &impl->message);
+        b = detail::buildDual<6>(c.rod, nd, md, true, &impl->chart[i], &impl->message, false);
       }
     }
     impl->ok = b != detail::Built::kFail;

@@ -9,6 +9,8 @@
 
 #include "helix_rod/equilibria/clamped.h"
 
+#include "clamped_jacobian.h"
+
 namespace helix_rod {
 
 ClampedEquilibrium clampedEquilibrium(const ClampedRod& c) {
@@ -53,6 +55,21 @@ Vec3 rotationVector(const Quat& q0) {
   return (2.0 * std::atan2(s, q.w()) / s) * q.vec();
 }
 
+inline Eigen::Matrix3d hat(const Vec3& x) {
+  Eigen::Matrix3d S;
+  S << 0.0, -x.z(), x.y(), x.z(), 0.0, -x.x(), -x.y(), x.x(), 0.0;
+  return S;
+}
+
+/// The inverse of SO(3)'s left Jacobian at the rotation vector @p th: d(log(exp(w) R)) = J_l^-1(log R) w.
+Eigen::Matrix3d leftJacobianInverse(const Vec3& th) {
+  const double a = th.norm();
+  const Eigen::Matrix3d W = hat(th);
+  const double c = a < 1e-4 ? 1.0 / 12.0 + a * a / 720.0
+                            : 1.0 / (a * a) - (1.0 + std::cos(a)) / (2.0 * a * std::sin(a));
+  return Eigen::Matrix3d::Identity() - 0.5 * W + c * W * W;
+}
+
 /// A boundary-value problem along a path t in [0, 1]: the scaled residual R(x; t) of the scaled unknowns x.
 template <int N>
 struct PathProblem {
@@ -67,6 +84,11 @@ struct PathProblem {
   virtual ~PathProblem() = default;
   /// R(x; t) and the chart; false when the chart cannot be built.
   virtual bool residual(const VecN<N>& x, double t, VecN<N>* R, ClampedRod* chart) const = 0;
+  /// R(x; t) and its exact Jacobian dR/dx from one evaluation of the chart's derivative (clamped_jacobian.h); false
+  /// where that is not available (near a degenerate form of the chart, or no chart): the caller differences.
+  virtual bool residualJacobian(const VecN<N>& x, double t, VecN<N>* R, MatN<N>* J) const = 0;
+  /// dR/dt at fixed x (the predictor's right-hand side), @p R = R(x; t); false: the caller differences in t.
+  virtual bool pathDerivative(const VecN<N>&, double, const VecN<N>&, VecN<N>*) const { return false; }
   /// Rounding floor of |R|_inf near x (the convergence tolerance).
   virtual double floor(const VecN<N>& x, double t) const = 0;
   /// The base wrench of x.
@@ -96,6 +118,26 @@ struct WrenchProblem : PathProblem<3> {
     const Vec3 r = clampedPose(*chart, L).position;
     *R = (m0 - r.cross(F) - M) * (L / A);
     return R->allFinite();
+  }
+  bool residualJacobian(const VecN<3>& x, double t, VecN<3>* R, MatN<3>* J) const override {
+    ++evals;
+    const double A = rod.stiffness.A, L = rod.length;
+    Vec3 F, M;
+    load(t, &F, &M);
+    const Vec3 m0 = x * (A / L);
+    Pose tip;
+    Eigen::Matrix<double, 6, 6> D;
+    if (!detail::chartDerivative(rod, F, m0, false, L, &tip, &D)) return false;
+    *R = (m0 - tip.position.cross(F) - M) * (L / A);
+    // m(L) = m(0) - r(L) x F: dR/dx = I + [F]x dr(L)/dm(0) (the scales L/A and A/L cancel).
+    *J = Eigen::Matrix3d::Identity() + hat(F) * D.block<3, 3>(0, 3);
+    return R->allFinite() && J->allFinite();
+  }
+  bool pathDerivative(const VecN<3>&, double, const VecN<3>&, VecN<3>* Rt) const override {
+    // Along a path of the moment alone R is linear in t: dR/dt = -(M1 - M0) L/A.
+    if (F1 != F0) return false;
+    *Rt = -(M1 - M0) * (rod.length / rod.stiffness.A);
+    return true;
   }
   double floor(const VecN<3>& x, double t) const override {
     const double A = rod.stiffness.A, L = rod.length;
@@ -140,6 +182,35 @@ struct PoseProblem : PathProblem<6> {
     R->tail<3>() = rotationVector(qt.conjugate() * P.orientation);
     return R->allFinite();
   }
+  bool residualJacobian(const VecN<6>& x, double t, VecN<6>* R, MatN<6>* J) const override {
+    ++evals;
+    const double A = rod.stiffness.A, L = rod.length;
+    Vec3 n, m0, rt;
+    Quat qt;
+    wrench(x, t, &n, &m0);
+    target(t, &rt, &qt);
+    Pose tip;
+    Eigen::Matrix<double, 6, 6> D;
+    if (!detail::chartDerivative(rod, n, m0, true, L, &tip, &D)) return false;
+    R->head<3>() = (tip.position - rt) / L;
+    const Vec3 th = rotationVector(qt.conjugate() * tip.orientation);
+    R->tail<3>() = th;
+    // d(r/L) = (1/L) J_r dw; the rotation vector of Q_T^-1 Q(L) moves by J_l^-1(th) Q_T^-1 dphi (left perturbation);
+    // dw = diag(A/L^2, A/L) dx.
+    D.leftCols<3>() *= A / (L * L);
+    D.rightCols<3>() *= A / L;
+    J->topRows<3>() = D.topRows<3>() / L;
+    J->bottomRows<3>() = leftJacobianInverse(th) * qt.conjugate().toRotationMatrix() * D.bottomRows<3>();
+    return R->allFinite() && J->allFinite();
+  }
+  bool pathDerivative(const VecN<6>&, double t, const VecN<6>& R, VecN<6>* Rt) const override {
+    // r_T(f) linear, Q_T(f) = q0 exp(f Omega) (slerp), so dR/df = (-(r1 - r0)/L, -J_l^-1(th) Omega).
+    const double dfdt = sqrt_start < 0.0 ? 1.0 : 2.0 * (sqrt_start + t * (1.0 - sqrt_start)) * (1.0 - sqrt_start);
+    const Vec3 Omega = rotationVector(q0.conjugate() * q1);
+    Rt->head<3>() = -(r1 - r0) / rod.length * dfdt;
+    Rt->tail<3>() = -(leftJacobianInverse(Vec3(R.tail<3>())) * Omega) * dfdt;
+    return Rt->allFinite();
+  }
   double floor(const VecN<6>& x, double) const override {
     return 64.0 * kEps * (1.0 + 0.05 * x.lpNorm<Eigen::Infinity>());
   }
@@ -181,9 +252,13 @@ bool solveLinear(const MatN<N>& J, const VecN<N>& b, VecN<N>* d, bool* singular 
   return d->allFinite();
 }
 
-/// Forward-difference Jacobian of R at x (R0 = R(x; t)).
+/// The Jacobian of R at x (R0 = R(x; t)): exact, from the chart's derivative (residualJacobian), or by forward
+/// differences where that is not available (near a degenerate form of the chart). The name is the search's entry point
+/// (it keeps calling it) from before the chart had a derivative.
 template <int N>
 bool fdJacobian(const PathProblem<N>& P, const VecN<N>& x, double t, const VecN<N>& R0, MatN<N>* J) {
+  VecN<N> R;
+  if (P.residualJacobian(x, t, &R, J)) return true;
   ClampedRod ch;
   for (int j = 0; j < N; ++j) {
     VecN<N> xp = x;
@@ -203,24 +278,42 @@ struct Point {
   MatN<N> J = MatN<N>::Identity();
   ClampedRod chart;
   int iterations = 0;
+  bool exact = false;  ///< J is the exact Jacobian at x (the chart's derivative), not a Broyden or difference one
 };
 
-/// Newton at fixed t from p->x with p->J as the first Jacobian, Broyden updates, a fresh forward-difference
-/// Jacobian when Broyden stops decreasing |R|, backtracking when even that fails. `monotone`: fail as soon as a full
-/// step does not decrease |R| (continuation: out of the corrector's basin). Converged: |R|_inf <= floor.
+/// Newton at fixed t from p->x. Each evaluation gives R and, from the chart's derivative, the exact Jacobian at the
+/// same point (residualJacobian): Newton proper. Where the derivative is not available (near a degenerate form of the
+/// chart) p->J is the first Jacobian, updated by Broyden, refreshed by forward differences when Broyden stops
+/// decreasing |R|, with backtracking when even that fails (the method before the chart had a derivative).
+/// `monotone`: fail as soon as a full step does not decrease |R| (continuation: out of the corrector's basin).
+/// Converged: |R|_inf <= floor; then p->chart is the chart of p->x and p->J its Jacobian.
 template <int N>
 bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool monotone, bool fresh_start,
             double loose = 0.0) {
   auto tol = [&](const VecN<N>& x) { return std::max(P.floor(x, t), loose); };
-  if (!P.residual(p->x, t, &p->R, &p->chart)) return false;
-  bool fresh = false;
-  if (fresh_start) {
-    if (!fdJacobian(P, p->x, t, p->R, &p->J)) return false;
-    fresh = true;
+  // The chart of p->x (the dual evaluations give R and J, not the double chart the caller keeps).
+  bool chart_current = false;
+  auto done = [&](bool ok) {
+    if (ok && !chart_current) {
+      VecN<N> R;
+      if (!P.residual(p->x, t, &R, &p->chart)) return false;
+    }
+    return ok;
+  };
+  bool exact = P.residualJacobian(p->x, t, &p->R, &p->J);
+  p->exact = exact;
+  bool fresh = exact;
+  if (!exact) {
+    if (!P.residual(p->x, t, &p->R, &p->chart)) return false;
+    chart_current = true;
+    if (fresh_start) {
+      if (!fdJacobian(P, p->x, t, p->R, &p->J)) return false;
+      fresh = true;
+    }
   }
   double rn = p->R.template lpNorm<Eigen::Infinity>();
   for (int it = 0; it < max_it; ++it) {
-    if (rn <= tol(p->x)) return true;
+    if (rn <= tol(p->x)) return done(true);
     VecN<N> d;
     if (!solveLinear<N>(p->J, p->R, &d, nullptr, P.symmetric)) {
       if (fresh) return false;
@@ -234,7 +327,7 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
     // At the rounding floor: the Newton step is below the unknowns' own rounding and |R| is small (the floor
     // estimate can be low by a modest factor where the closed form is ill-conditioned, e.g. near k = 1).
     if (dn <= 8.0 * kEps * (1.0 + p->x.template lpNorm<Eigen::Infinity>()) && rn <= 1e3 * P.floor(p->x, t))
-      return true;
+      return done(true);
     if (!(dn <= cap)) d *= cap / dn;
     double alpha = 1.0;
     bool accepted = false;
@@ -242,30 +335,38 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
       Point<N> q;
       q.x = p->x + alpha * d;
       if (P.symmetric) P.gauge(&q.x);
-      if (!P.residual(q.x, t, &q.R, &q.chart)) continue;
+      // (Where the start had no exact derivative, the chart is degenerate nearby: the trial points go without.)
+      const bool q_exact = exact && P.residualJacobian(q.x, t, &q.R, &q.J);
+      if (!q_exact && !P.residual(q.x, t, &q.R, &q.chart)) continue;
       const double qn = q.R.template lpNorm<Eigen::Infinity>();
       if (qn < (1.0 - 0.25 * alpha * (fresh ? 1.0 : 0.0)) * rn || qn <= tol(q.x)) {
-        // Broyden's rank-one update with the step actually taken.
-        const VecN<N> s = q.x - p->x;
-        p->J += ((q.R - p->R) - p->J * s) * s.transpose() / s.squaredNorm();
+        if (q_exact) {
+          p->J = q.J;
+        } else {
+          // Broyden's rank-one update with the step actually taken.
+          const VecN<N> s = q.x - p->x;
+          p->J += ((q.R - p->R) - p->J * s) * s.transpose() / s.squaredNorm();
+          p->chart = q.chart;
+        }
+        chart_current = !q_exact;
+        p->exact = q_exact;
         p->x = q.x;
         p->R = q.R;
-        p->chart = q.chart;
         rn = qn;
-        fresh = false;
+        fresh = q_exact;
         accepted = true;
         ++p->iterations;
         break;
       }
     }
     if (!accepted) {
-      if (fresh) return rn <= std::max(loose, 100.0 * P.floor(p->x, t));  // no decrease left: at the rounding floor
+      if (fresh) return done(rn <= std::max(loose, 100.0 * P.floor(p->x, t)));  // no decrease left: at the floor
       if (monotone && it > 0) return false;
       if (!fdJacobian(P, p->x, t, p->R, &p->J)) return false;
       fresh = true;
     }
   }
-  return rn <= tol(p->x);
+  return done(rn <= tol(p->x));
 }
 
 /// Result of a continuation.
@@ -296,12 +397,17 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     // Tangent predictor: dx/dt = -J^-1 dR/dt.
     VecN<N> v = VecN<N>::Zero();
     {
-      const double dt = 1e-7;
-      VecN<N> Rt;
-      ClampedRod ch;
-      if (P.residual(cur.x, std::min(1.0, t + dt), &Rt, &ch)) {
-        if (solveLinear<N>(cur.J, VecN<N>((Rt - cur.R) / (std::min(1.0, t + dt) - t)), &v, nullptr, P.symmetric)) v = -v;
+      VecN<N> Rdot;
+      // Exact where the Jacobian is (the difference in t otherwise, as before the chart had a derivative).
+      bool have = cur.exact && P.pathDerivative(cur.x, t, cur.R, &Rdot);
+      if (!have) {
+        const double dt = 1e-7;
+        VecN<N> Rt;
+        ClampedRod ch;
+        have = P.residual(cur.x, std::min(1.0, t + dt), &Rt, &ch);
+        if (have) Rdot = (Rt - cur.R) / (std::min(1.0, t + dt) - t);
       }
+      if (have && solveLinear<N>(cur.J, Rdot, &v, nullptr, P.symmetric)) v = -v;
       if (!v.allFinite()) v.setZero();
     }
     // Step length: at most a bounded predicted move of the unknowns (a sharp turn of the path gets small steps).
@@ -405,6 +511,7 @@ ClampedEquilibrium makeEquilibrium(const PathProblem<N>& P, const Point<N>& p, d
   e.jacobian.setZero();
   e.jacobian.template topLeftCorner<N, N>() = p.J;
   e.has_jacobian = true;
+  e.jacobian_exact = p.exact;
   e.jacobian_size = N;
   (void)P;
   return e;
@@ -735,6 +842,7 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
   start.chart = previous.rod;
   const bool has_j = previous.has_jacobian && previous.jacobian_size == 3;
   start.J = has_j ? MatN<3>(previous.jacobian.topLeftCorner<3, 3>()) : MatN<3>::Identity();
+  start.exact = has_j && previous.jacobian_exact;
   const Vec3 F0 = previous.base_force, M0 = previous.tip_moment;
   // R at the start (the previous residual, ~0).
   WrenchProblem P;
@@ -743,7 +851,11 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
   P.M0 = P.M1 = M0;
   // At t = 0 the path's load is the previous equilibrium's own: R = 0 exactly (its tip_moment is m0 - r(L) x n).
   start.R.setZero();
-  if (!has_j) fdJacobian<3>(P, start.x, 0.0, start.R, &start.J);
+  if (!has_j) {
+    VecN<3> R;
+    start.exact = P.residualJacobian(start.x, 0.0, &R, &start.J);
+    if (!start.exact) fdJacobian<3>(P, start.x, 0.0, start.R, &start.J);
+  }
   return runWrench(rod, start, F0, M0, F, M, opt, false);
 }
 
@@ -800,10 +912,14 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
   P.q0 = P.q1 = previous.tip_pose.orientation;
   start.chart = previous.rod;
   start.R.setZero();  // the previous tip pose is its chart's own
-  if (previous.has_jacobian && previous.jacobian_size == 6)
+  if (previous.has_jacobian && previous.jacobian_size == 6) {
     start.J = previous.jacobian;
-  else
-    fdJacobian<6>(P, start.x, 0.0, start.R, &start.J);
+    start.exact = previous.jacobian_exact;
+  } else {
+    VecN<6> R;
+    start.exact = P.residualJacobian(start.x, 0.0, &R, &start.J);
+    if (!start.exact) fdJacobian<6>(P, start.x, 0.0, start.R, &start.J);
+  }
   return runPose(rod, &start, previous.tip_pose, tip, opt);
 }
 
