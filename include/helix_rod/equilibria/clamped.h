@@ -161,8 +161,9 @@ class ClampedJacobian {
   bool constantCoefficients() const;
   /// Near a degenerate form: the extrapolation from displaced base wrenches is used (see the class comment).
   bool displaced() const;
-  /// J(s) at any real s; @p pose (optional) the pose at s from the same computation.
-  Eigen::Matrix<double, 6, 6> at(double s, Pose* pose = nullptr) const;
+  /// J(s) at any real s; @p pose (optional) the pose at s from the same computation; @p ok (optional) whether it
+  /// could be evaluated (else zeros).
+  Eigen::Matrix<double, 6, 6> at(double s, Pose* pose = nullptr, bool* ok = nullptr) const;
 
  private:
   struct Impl;

@@ -88,6 +88,11 @@ struct StabilityOptions {
   /// Use the matrix-exponential propagator for helices and straight rods (false: integrate them like any other
   /// equilibrium; for cross-checks and benchmarks).
   bool closed_form = true;
+  /// Clamped charts (clampedStability): scan the chart's own derivative J(s) (ClampedJacobian, no integration);
+  /// false: integrate the Jacobi equations along the chart (rk8pd, the path before; for cross-checks). Charts of
+  /// constant coefficients use the matrix exponential either way, and near a degenerate form of the chart the
+  /// integrated path is taken (ClampedJacobian::displaced()).
+  bool chart_derivative = true;
   /// Scales the sample spacing of the scan (default 1: at most 1/4 L and 1 / |rates|, see the doc); smaller is
   /// finer and slower (cross-checks), in [0.01, 1].
   double spacing = 1.0;
@@ -134,7 +139,10 @@ struct StabilityVerdict {
   std::string note;            ///< which test and path, or why UNKNOWN
   bool reduced = false;        ///< straight rod held at distance L: verdict of the reduced problem
   bool closed_form = false;    ///< constant coefficients (helix / straight): matrix-exponential propagator
-  bool evaluator = false;      ///< integrated along a caller-supplied exact state
+  /// Tested along the equilibrium's exact state: a caller-supplied StateEvaluator integrated, or the clamped chart's
+  /// own derivative (chart).
+  bool evaluator = false;
+  bool chart = false;          ///< scanned on the clamped chart's own derivative (StabilityOptions::chart_derivative)
   CriticalMode mode;           ///< the critical mode (found = false when no conjugate point within the horizon)
   int steps = 0;               ///< propagation steps (exponential steps or accepted ODE steps)
 };

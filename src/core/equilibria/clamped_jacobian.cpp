@@ -319,22 +319,26 @@ bool ClampedJacobian::constantCoefficients() const { return impl_ && impl_->cons
 
 bool ClampedJacobian::displaced() const { return impl_ && impl_->displaced; }
 
-Eigen::Matrix<double, 6, 6> ClampedJacobian::at(double s, Pose* pose) const {
+Eigen::Matrix<double, 6, 6> ClampedJacobian::at(double s, Pose* pose, bool* ok) const {
   Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Zero();
-  if (!ok() || !std::isfinite(s)) return J;
+  bool good = false;
+  if (ok) *ok = false;
+  if (!this->ok() || !std::isfinite(s)) return J;
   if (impl_->constant) {
     if (pose) *pose = clampedPose(impl_->rod, s);
-    return detail::constantAt(impl_->cj, s);
+    J = detail::constantAt(impl_->cj, s);
+    good = J.allFinite();
+  } else if (!impl_->displaced) {
+    good = detail::evalDual<6>(impl_->chart[0], s, 0, pose, &J);
+  } else {
+    Eigen::Matrix<double, 6, 6> Ji[4];
+    good = true;
+    for (int i = 0; i < 4 && good; ++i) good = detail::evalDual<6>(impl_->chart[i], s, 0, nullptr, &Ji[i]);
+    if (good) J = (2.0 * (Ji[0] + Ji[1]) - 0.5 * (Ji[2] + Ji[3])) / 3.0;
+    if (pose) *pose = clampedPose(impl_->rod, s);
   }
-  if (!impl_->displaced) {
-    if (!detail::evalDual<6>(impl_->chart[0], s, 0, pose, &J)) J.setZero();
-    return J;
-  }
-  Eigen::Matrix<double, 6, 6> Ji[4];
-  for (int i = 0; i < 4; ++i)
-    if (!detail::evalDual<6>(impl_->chart[i], s, 0, nullptr, &Ji[i])) return J;
-  J = (2.0 * (Ji[0] + Ji[1]) - 0.5 * (Ji[2] + Ji[3])) / 3.0;
-  if (pose) *pose = clampedPose(impl_->rod, s);
+  if (!good) J.setZero();
+  if (ok) *ok = good;
   return J;
 }
 

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <limits>
 
+#include "verdict.h"
+
 namespace helix_rod {
 
 namespace {
@@ -176,7 +178,8 @@ StabilityVerdict clampedStability(const Rod& rod, const ClampedEquilibrium& eq, 
   if (!eq.rod.ok) return unknownVerdict(boundary, "the equilibrium has no valid chart: " + eq.rod.message);
   const std::string bad = rodError(rod);
   if (!bad.empty()) return unknownVerdict(boundary, bad);
-  return equilibriumStability(rod, clampedState(eq.rod, 0.0), boundary, opt, clampedEvaluator(eq.rod));
+  return stability_detail::stabilityOf(rod, clampedState(eq.rod, 0.0), boundary, opt, clampedEvaluator(eq.rod), nullptr,
+                                       &eq.rod);
 }
 
 void branchStabilities(const Rod& rod, const Solution& sol, std::vector<StabilityVerdict>* out,

@@ -116,16 +116,6 @@ class Integrator {
   gsl_odeiv2_evolve* evolve_;
 };
 
-/// The largest step (scaled) that resolves g(x): the constant-coefficient rule h |A|_inf <= 1 with the start's
-/// coefficients, |m| allowed to grow by |n| L along the rod, at least 4 samples per unit length.
-double stepCap(const Coefficients& q, double c, double spacing) {
-  Coefficients qq = q;
-  qq.m = q.m + q.n.norm() * q.m.normalized();
-  if (!(q.m.norm() > 0.0)) qq.m = Vec3(q.n.norm(), 0.0, 0.0);
-  const double norm = jacobiMatrix(qq, c, Vec3::Zero()).cwiseAbs().rowwise().sum().maxCoeff();
-  return spacing * std::min(0.25, 1.0 / std::max(norm, 1e-300));
-}
-
 /// Column j of the Jacobi frame Z (rows: dr, dphi, dn, dm for width 9; dphi, dm for width 6).
 void toZ(const double* y, const OdeParams& p, Eigen::MatrixXd* Z) {
   const int ns = p.width == 9 ? 12 : 6;
@@ -339,6 +329,16 @@ ScanOutcome scanIntegrated(const IntegrationSetup& su, const Coefficients& q0, d
 }
 
 }  // namespace
+
+/// The largest step (scaled) that resolves g(x): the constant-coefficient rule h |A|_inf <= 1 with the start's
+/// coefficients, |m| allowed to grow by |n| L along the rod, at least 4 samples per unit length.
+double stepCap(const Coefficients& q, double c, double spacing) {
+  Coefficients qq = q;
+  qq.m = q.m + q.n.norm() * q.m.normalized();
+  if (!(q.m.norm() > 0.0)) qq.m = Vec3(q.n.norm(), 0.0, 0.0);
+  const double norm = jacobiMatrix(qq, c, Vec3::Zero()).cwiseAbs().rowwise().sum().maxCoeff();
+  return spacing * std::min(0.25, 1.0 / std::max(norm, 1e-300));
+}
 
 bool coefficientsAt(const IntegrationSetup& su, const Coefficients& q0, double s, Coefficients* out,
                     std::string* message) {

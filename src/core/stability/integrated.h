@@ -18,6 +18,11 @@ struct IntegrationSetup {
   double spacing = 1.0;                    ///< scales the largest step (sample spacing)
 };
 
+/// The largest sample spacing (scaled) that resolves the Jacobi determinant g(x): the constant-coefficient rule
+/// h |A|_inf <= 1 with the start's coefficients @p q, |m| allowed to grow by |n| L along the rod, at least 4 samples
+/// per unit length, times @p spacing.
+double stepCap(const Coefficients& q, double c, double spacing);
+
 /// The scaled coefficients (d3, m; n unchanged) at physical arc length s, from q at s = 0 (integrated) or exact.
 bool coefficientsAt(const IntegrationSetup& su, const Coefficients& q0, double s, Coefficients* out,
                     std::string* message);

@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <sstream>
 
+#include "chart_scan.h"
 #include "constant_coefficient.h"
 #include "integrated.h"
+#include "verdict.h"
 
 namespace helix_rod {
 
@@ -115,14 +117,12 @@ void scaleMode(double L, CriticalMode* mode) {
 
 }  // namespace
 
-namespace {
-
-/// equilibriumStability, with @p helix_omega (scaled: Omega L, not null) when the caller knows the base state is a
-/// helix turning at that rate: classify's test of the helix identity m = a k + b t is ill-conditioned when the
-/// tangent is nearly parallel to the force (a near-straight helix: 1 - (k.t)^2 -> 0) and would send such a helix
-/// to the integrated path, exact but ~5 x slower.
-StabilityVerdict stabilityOf(const Rod& rod, const CosseratState& base, StabilityBoundary boundary,
-                             const StabilityOptions& opt, const StateEvaluator& exact, const Vec3* helix_omega) {
+// (helix_omega: classify's test of the helix identity m = a k + b t is ill-conditioned when the tangent is nearly
+// parallel to the force (a near-straight helix: 1 - (k.t)^2 -> 0) and would send such a helix to the integrated path,
+// exact but ~5 x slower.)
+StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratState& base, StabilityBoundary boundary,
+                                               const StabilityOptions& opt, const StateEvaluator& exact,
+                                               const Vec3* helix_omega, const ClampedRod* chart) {
   const std::string rerr = rodError(rod);
   if (!rerr.empty()) return unknown(boundary, "invalid rod: " + rerr);
   const std::string serr = stateError(base);
@@ -162,10 +162,19 @@ StabilityVerdict stabilityOf(const Rod& rod, const CosseratState& base, Stabilit
   su.exact = exact ? &exact : nullptr;
   su.spacing = opt.spacing;
 
+  // A clamped chart (not of constant coefficients, not near a degenerate form): its own derivative, no integration.
+  ClampedJacobian chart_j;
+  if (!shape.helix && chart && opt.chart_derivative) {
+    chart_j = ClampedJacobian(*chart);
+    if (!chart_j.ok() || chart_j.displaced() || chart_j.constantCoefficients()) chart_j = ClampedJacobian();
+  }
+  const bool on_chart = chart_j.ok();
+
   StabilityVerdict v;
   v.boundary = boundary;
   v.closed_form = shape.helix;
-  v.evaluator = !shape.helix && su.exact != nullptr;
+  v.chart = on_chart;
+  v.evaluator = !shape.helix && (on_chart || su.exact != nullptr);
   v.reduced = !cantilever && shape.straight;
   std::ostringstream note;
 
@@ -194,6 +203,7 @@ StabilityVerdict stabilityOf(const Rod& rod, const CosseratState& base, Stabilit
   }
   note << (shape.helix ? (shape.straight ? "; straight rod, matrix-exponential propagator"
                                          : "; helix, matrix-exponential propagator in the frame turning with it")
+                       : on_chart ? "; on the chart's own derivative J(s) (no integration)"
                        : (su.exact ? "; integrated along the supplied exact state (rk8pd)"
                                    : "; equilibrium and Jacobi fields integrated (rk8pd)"));
 
@@ -204,6 +214,9 @@ StabilityVerdict stabilityOf(const Rod& rod, const CosseratState& base, Stabilit
                                                                  opt.spacing)
                     : stability_detail::scanConstantBothClamped(q0, c, shape.Omega, shape.straight, opt.horizon,
                                                                   opt.spacing);
+  } else if (on_chart) {
+    sc = cantilever ? stability_detail::scanChartCantilever(chart_j, *chart, semi, opt.horizon, opt.spacing)
+                    : stability_detail::scanChartBothClamped(chart_j, *chart, opt.horizon, opt.spacing);
   } else {
     sc = cantilever ? stability_detail::scanIntegratedCantilever(su, qL, semi, opt.horizon)
                     : stability_detail::scanIntegratedBothClamped(su, q0, opt.horizon);
@@ -240,6 +253,9 @@ StabilityVerdict stabilityOf(const Rod& rod, const CosseratState& base, Stabilit
       if (shape.helix) {
         stability_detail::sampleConstantMode(q0, c, shape.Omega, cantilever, semi, sc.combination, sc.x_root,
                                              opt.mode_samples, &mode.s, &mode.dr, &mode.dphi);
+      } else if (on_chart) {
+        ok = stability_detail::sampleChartMode(chart_j, *chart, cantilever, semi, sc.combination, sc.x_root,
+                                               opt.mode_samples, &mode.s, &mode.dr, &mode.dphi);
       } else {
         ok = stability_detail::sampleIntegratedMode(su, q0, qL, cantilever, semi, sc.combination, sc.x_root,
                                                     opt.mode_samples, &mode.s, &mode.dr, &mode.dphi);
@@ -256,11 +272,9 @@ StabilityVerdict stabilityOf(const Rod& rod, const CosseratState& base, Stabilit
   return v;
 }
 
-}  // namespace
-
 StabilityVerdict equilibriumStability(const Rod& rod, const CosseratState& base, StabilityBoundary boundary,
                                       const StabilityOptions& opt, const StateEvaluator& exact) {
-  return stabilityOf(rod, base, boundary, opt, exact, nullptr);
+  return stability_detail::stabilityOf(rod, base, boundary, opt, exact, nullptr, nullptr);
 }
 
 StabilityVerdict bothClampedStability(const Rod& rod, const CosseratState& base, const StabilityOptions& opt,
@@ -306,7 +320,7 @@ StabilityVerdict helixStability(const Rod& rod, const HelixBranch& branch, const
   if (branch.status != Status::OK) return equilibriumStability(rod, helixBaseState(branch), boundary, opt);
   // The frame of a helix turns about its axis k at psi' = omega (scaled: omega L).
   const Vec3 omega = branch.omega * rod.length * branch.axis_direction;
-  return stabilityOf(rod, helixBaseState(branch), boundary, opt, StateEvaluator(), &omega);
+  return stability_detail::stabilityOf(rod, helixBaseState(branch), boundary, opt, StateEvaluator(), &omega, nullptr);
 }
 
 }  // namespace helix_rod
