@@ -78,6 +78,28 @@ TEST(EquilibriumStabilityChart, VerdictsOnTheChartsDerivativeMatchTheIntegratedJ
   EXPECT_GE(t.found, 20);
 }
 
+TEST(EquilibriumStabilityChart, ManyRandomChartsOnThreeRods) {
+  // The chart's scan samples at twice the integrated path's largest step (exact g, g' at every sample): 600 charts of
+  // three rods, |n| L^2/A and |m(0)| L/A log-uniform in [0.05, 40], both boundary kinds, against the integrated path.
+  std::mt19937_64 g(12345);
+  std::normal_distribution<double> Nd(0.0, 1.0);
+  std::uniform_real_distribution<double> U(std::log(0.05), std::log(40.0));
+  const Rod rods[] = {makeRod(3.89e9, 0.25, 5e-3, 0.04), makeRod(200e9, 0.3, 0.05, 20.0), makeRod(1e6, 0.49, 2e-3, 0.3)};
+  Tally t;
+  for (int i = 0; i < 300; ++i) {
+    const Rod& rod = rods[i % 3];
+    const double A = rod.stiffness.A, L = rod.length;
+    const Vec3 nh = std::exp(U(g)) * randomUnit(g), mh = std::exp(U(g)) * randomUnit(g);
+    const ClampedRod c = clampedRod(rod, nh * A / (L * L), mh * A / L);
+    ASSERT_TRUE(c.ok);
+    for (StabilityBoundary bd : {StabilityBoundary::BOTH_CLAMPED, StabilityBoundary::CANTILEVER})
+      compareVerdicts(rod, c, bd, &t, "random " + std::to_string(i));
+  }
+  std::printf("[ chart    ] 600 verdicts: %d on the chart's derivative, %d unstable, worst |dl*|/L = %.2e\n", t.chart,
+              t.unstable, t.worst_lstar);
+  EXPECT_GE(t.chart, 550);
+}
+
 TEST(EquilibriumStabilityChart, SolvedEquilibriaAndTheirCriticalModes) {
   // Every equilibrium the solvers find for a few dead loads and tip poses (the verdicts the node attaches), both
   // paths; the chart path's critical mode is a null direction of the pose at s* (held) by central differences of the

@@ -151,8 +151,9 @@ class ClampedJacobian {
  public:
   /// Not ok.
   ClampedJacobian() = default;
-  /// The derivative of chart @p c (which must be ok).
-  explicit ClampedJacobian(const ClampedRod& c);
+  /// The derivative of chart @p c (which must be ok). With @p allow_displaced false a chart near a degenerate form
+  /// is refused (not ok, quickly: before the displaced charts are built).
+  explicit ClampedJacobian(const ClampedRod& c, bool allow_displaced = true);
   /// Whether at() is available; else message() says why (and at() returns zeros).
   bool ok() const;
   /// Why not ok, else empty.

@@ -29,6 +29,8 @@ struct DualChart {
   D u0;
   PhasePointT<D> base;
   Q4<D> to_base, frame_right;
+  Eigen::Matrix<D, 3, 3> G;       ///< to_base as a matrix (positions)
+  Eigen::Matrix<D, 4, 4> QL;      ///< Q = G q Q_e(u0)^-1 G^-1 = QL q as a 4 x 4 map of quaternion coefficients
   /// The smallest distance to a degenerate form (see regularity()): below kRegular the dual derivative loses digits.
   double regularity = 0.0;
 };
@@ -135,6 +137,21 @@ Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, boo
   const V3<D> te = out->base.frame * V3<D>(D(1.0), D(0.0), D(0.0));
   out->to_base = chartRotation(cb, m0, Gk, te, momentOf(cv, out->base));
   out->frame_right = (out->base.frame.conjugate() * out->to_base.conjugate()).normalized();
+  out->G = out->to_base.toRotationMatrix();
+  // a q b in coefficients (x, y, z, w): the left map of a times the right map of b.
+  auto left = [](const Q4<D>& a) {
+    Eigen::Matrix<D, 4, 4> M;
+    M << a.w(), -a.z(), a.y(), a.x(), a.z(), a.w(), -a.x(), a.y(), -a.y(), a.x(), a.w(), a.z(), -a.x(), -a.y(), -a.z(),
+        a.w();
+    return M;
+  };
+  auto right = [](const Q4<D>& b) {
+    Eigen::Matrix<D, 4, 4> M;
+    M << b.w(), b.z(), -b.y(), b.x(), -b.z(), b.w(), b.x(), b.y(), b.y(), -b.x(), b.w(), b.z(), -b.x(), -b.y(), -b.z(),
+        b.w();
+    return M;
+  };
+  out->QL = left(out->to_base) * right(out->frame_right);
   return Built::kOk;
 }
 
@@ -144,9 +161,11 @@ bool evalDual(const DualChart<N>& ch, double s, int col0, Pose* pose, Eigen::Mat
   using D = Dual<N>;
   const PhasePointT<D> q = phaseAt(ch.curve, ch.u0 + ch.curve.lambda * s);
   if (!q.ok) return false;
-  V3<D> r;
-  Q4<D> Q;
-  chartPose(ch.curve, ch.base, q, ch.to_base, ch.frame_right, &r, &Q);
+  // r = G (r_e(u) - r_e(u0)), Q = G Q_e(u) Q_e(u0)^-1 G^-1 (chartPose, with the s-independent maps precomputed; a
+  // product of unit quaternions, normalised to rounding).
+  const V3<D> r = ch.G * displacementOf(ch.curve, ch.base, q);
+  const Eigen::Matrix<D, 4, 1> qcf = ch.QL * q.frame.coeffs();
+  const Q4<D> Q(qcf[3], qcf[0], qcf[1], qcf[2]);
   const Quat qv(Q.w().v, Q.x().v, Q.y().v, Q.z().v);
   if (pose) {
     pose->position = Vec3(r.x().v, r.y().v, r.z().v);
@@ -276,7 +295,7 @@ struct ClampedJacobian::Impl {
   ClampedRod rod;
 };
 
-ClampedJacobian::ClampedJacobian(const ClampedRod& c) {
+ClampedJacobian::ClampedJacobian(const ClampedRod& c, bool allow_displaced) {
   auto impl = std::make_shared<Impl>();
   impl->rod = c;
   if (!c.ok) {
@@ -288,6 +307,9 @@ ClampedJacobian::ClampedJacobian(const ClampedRod& c) {
     if (b == detail::Built::kConstant) {
       impl->constant = true;
       impl->cj = detail::constantJacobi(c);
+    } else if (b == detail::Built::kDegenerate && !allow_displaced) {
+      impl->message = "near a degenerate form of the chart";
+      b = detail::Built::kFail;
     } else if (b == detail::Built::kDegenerate) {
       impl->displaced = true;
       b = detail::Built::kOk;

@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <initializer_list>
 #include <limits>
@@ -279,7 +280,7 @@ T carlsonRJ(const T& x0, const T& y0, const T& z0, const T& p0) {
 }
 
 template <class T>
-T RF(T x, T y, T z) {
+T rfImpl(T x, T y, T z) {
   using std::ldexp;
   if (!carlsonArgsOk({value(x), value(y), value(z)})) return T(std::nan(""));
   const int e = carlsonScale({value(x), value(y), value(z)});
@@ -289,7 +290,7 @@ T RF(T x, T y, T z) {
   return unscale(carlsonRF(x, y, z), e, 1);  // R_F(l x) = R_F(x) / sqrt(l)
 }
 template <class T>
-T RD(T x, T y, T z) {
+T rdImpl(T x, T y, T z) {
   using std::ldexp;
   if (!carlsonArgsOk({value(x), value(y), value(z)})) return T(std::nan(""));
   const int e = carlsonScale({value(x), value(y), value(z)});
@@ -299,7 +300,7 @@ T RD(T x, T y, T z) {
   return unscale(carlsonRD(x, y, z), e, 3);  // R_D(l x) = R_D(x) / l^1.5
 }
 template <class T>
-T RJ(T x, T y, T z, T p) {
+T rjImpl(T x, T y, T z, T p) {
   using std::ldexp;
   if (!carlsonArgsOk({value(x), value(y), value(z), value(p)})) return T(std::nan(""));
   const int e = carlsonScale({value(x), value(y), value(z), value(p)});
@@ -309,7 +310,7 @@ T RJ(T x, T y, T z, T p) {
   return unscale(carlsonRJ(x, y, z, p), e, 3);  // R_J(l x) = R_J(x) / l^1.5
 }
 template <class T>
-T RC(T x, T y) {
+T rcImpl(T x, T y) {
   using std::ldexp;
   using std::sqrt;
   if (!carlsonArgsOk({value(x), value(y)}) || !(y > 0.0)) return T(std::nan(""));
@@ -320,6 +321,61 @@ T RC(T x, T y) {
   // R_C(x, y) = R_C(1, 1 + t)/sqrt(x), t = (y - x)/x (elementary); R_C(0, y) = pi/(2 sqrt(y)).
   const T rc = x == 0.0 ? T(0.5 * kEllPi / sqrt(y)) : T(rcOnePlus((y - x) / x) / sqrt(x));
   return unscale(rc, e, 1);  // R_C(l x) = R_C(x) / sqrt(l)
+}
+
+/// f(a) for dual arguments a through a Dual<K> computation in the K <= M arguments that move, then the chain rule: the
+/// duplication of Carlson's integrals carries K partial derivatives instead of the N of the caller.
+template <int N, int M, class F>
+Dual<N> viaPartials(const std::array<Dual<N>, M>& a, F f) {
+  int idx[M], k = 0;
+  for (int i = 0; i < M; ++i) {
+    bool moves = false;
+    for (int c = 0; c < N; ++c) moves = moves || a[i].d[c] != 0.0;
+    if (moves) idx[k++] = i;
+  }
+  auto run = [&](auto width) {
+    constexpr int K = decltype(width)::value;
+    std::array<Dual<K>, M> b;
+    for (int i = 0; i < M; ++i) b[i] = Dual<K>(a[i].v);
+    for (int j = 0; j < k; ++j) b[idx[j]].d[j] = 1.0;
+    const Dual<K> r = f(b);
+    Dual<N> out(r.v);
+    for (int j = 0; j < k; ++j)
+      for (int c = 0; c < N; ++c) out.d[c] += r.d[j] * a[idx[j]].d[c];
+    return out;
+  };
+  switch (k) {
+    case 0:
+    case 1:
+      return run(std::integral_constant<int, 1>());
+    case 2:
+      return run(std::integral_constant<int, 2>());
+    case 3:
+      return run(std::integral_constant<int, 3>());
+    default:
+      return run(std::integral_constant<int, 4>());
+  }
+}
+
+template <class T> T RF(T x, T y, T z) { return rfImpl(x, y, z); }
+template <class T> T RD(T x, T y, T z) { return rdImpl(x, y, z); }
+template <class T> T RJ(T x, T y, T z, T p) { return rjImpl(x, y, z, p); }
+template <class T> T RC(T x, T y) { return rcImpl(x, y); }
+template <int N, std::enable_if_t<(N > 4), int> = 0>
+Dual<N> RF(Dual<N> x, Dual<N> y, Dual<N> z) {
+  return viaPartials<N, 3>({x, y, z}, [](const auto& b) { return rfImpl(b[0], b[1], b[2]); });
+}
+template <int N, std::enable_if_t<(N > 4), int> = 0>
+Dual<N> RD(Dual<N> x, Dual<N> y, Dual<N> z) {
+  return viaPartials<N, 3>({x, y, z}, [](const auto& b) { return rdImpl(b[0], b[1], b[2]); });
+}
+template <int N, std::enable_if_t<(N > 4), int> = 0>
+Dual<N> RJ(Dual<N> x, Dual<N> y, Dual<N> z, Dual<N> p) {
+  return viaPartials<N, 4>({x, y, z, p}, [](const auto& b) { return rjImpl(b[0], b[1], b[2], b[3]); });
+}
+template <int N, std::enable_if_t<(N > 4), int> = 0>
+Dual<N> RC(Dual<N> x, Dual<N> y) {
+  return viaPartials<N, 2>({x, y}, [](const auto& b) { return rcImpl(b[0], b[1]); });
 }
 
 /// T(n; r) = integral_0^r sn^2/(1 - n sn^2) = (sn^3/3) R_J(cn^2, dn^2, 1, P), P = 1 - n sn^2 (> 0), r reduced.

@@ -150,8 +150,14 @@ Z6 cantileverFields(const ChartPoint& p, const Scales& sc, const CantileverSetup
   return Z;
 }
 
-/// The scan over x = 0 .. horizon in uniform samples of at most stepCap(q0) (the integrated path's largest step):
-/// fields(x, &Z) gives the frame, slope(x, Q, &Qd) dQ/dx at an orthonormal Q.
+/// Sample spacing: twice the integrated path's largest step (stepCap). Every sample's g and g' are exact (no
+/// integration error) and the path has no step control to refine the grid; measured over 23000 random charts (3 rods,
+/// |n| L^2/A and |m(0)| L/A log-uniform in [0.05, 40], both boundary kinds) against the integrated path: the same
+/// verdicts and first conjugate points (to 2e-10 L); four times the step missed 5 of 3000.
+constexpr double kChartSpacing = 2.0;
+
+/// The scan over x = 0 .. horizon in uniform samples of at most h0: fields(x, &Z) gives the frame, slope(x, Q, &Qd)
+/// dQ/dx at an orthonormal Q.
 template <int NX, typename Zm, typename Fields, typename Slope>
 ScanOutcome chartScan(double h0, double horizon, const Fields& fields, const Slope& slope, Zm* Zroot) {
   ScanOutcome out;
@@ -209,7 +215,7 @@ ScanOutcome scanChartBothClamped(const ClampedJacobian& J, const ClampedRod& c, 
     o.message = "the chart's derivative is not available";
     return o;
   }
-  const double h0 = stepCap(coefficients(p0, sc), sc.c, spacing);
+  const double h0 = kChartSpacing * stepCap(coefficients(p0, sc), sc.c, spacing);
   ChartPoint cur;
   double cur_x = std::nan("");
   auto point = [&](double x) {
@@ -247,7 +253,7 @@ ScanOutcome scanChartCantilever(const ClampedJacobian& J, const ClampedRod& c, b
     fail.message = "the chart's derivative gives no tip fields";
     return fail;
   }
-  const double h0 = stepCap(coefficients(tip, sc), sc.c, spacing);
+  const double h0 = kChartSpacing * stepCap(coefficients(tip, sc), sc.c, spacing);
   ChartPoint cur;
   double cur_x = std::nan("");
   auto point = [&](double x) {  // x from the tip: s = L (1 - x)

@@ -165,7 +165,7 @@ StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratSta
   // A clamped chart (not of constant coefficients, not near a degenerate form): its own derivative, no integration.
   ClampedJacobian chart_j;
   if (!shape.helix && chart && opt.chart_derivative) {
-    chart_j = ClampedJacobian(*chart);
+    chart_j = ClampedJacobian(*chart, false);
     if (!chart_j.ok() || chart_j.displaced() || chart_j.constantCoefficients()) chart_j = ClampedJacobian();
   }
   const bool on_chart = chart_j.ok();
