@@ -281,10 +281,12 @@ struct Point {
   bool exact = false;  ///< J is the exact Jacobian at x (the chart's derivative), not a Broyden or difference one
 };
 
-/// Newton at fixed t from p->x. Each evaluation gives R and, from the chart's derivative, the exact Jacobian at the
-/// same point (residualJacobian): Newton proper. Where the derivative is not available (near a degenerate form of the
-/// chart) p->J is the first Jacobian, updated by Broyden, refreshed by forward differences when Broyden stops
-/// decreasing |R|, with backtracking when even that fails (the method before the chart had a derivative).
+/// Newton at fixed t from p->x: the first Jacobian is the exact one at p->x (the chart's derivative, residualJacobian;
+/// where it is not available, near a degenerate form of the chart, the given p->J, or forward differences with
+/// fresh_start), then Broyden updates with the residuals of the trial points, refreshed by fdJacobian (exact where
+/// available) when Broyden stops decreasing |R|, with backtracking when even that fails. (An exact Jacobian at every
+/// iterate costs more than it saves: one dual evaluation of the chart is ~3.6 residuals for 3 unknowns, ~6 for 6:
+/// measured with callgrind on warm solves, 164k instructions against 259k.)
 /// `monotone`: fail as soon as a full step does not decrease |R| (continuation: out of the corrector's basin).
 /// Converged: |R|_inf <= floor; then p->chart is the chart of p->x and p->J its Jacobian.
 template <int N>
@@ -300,7 +302,7 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
     }
     return ok;
   };
-  bool exact = P.residualJacobian(p->x, t, &p->R, &p->J);
+  const bool exact = P.residualJacobian(p->x, t, &p->R, &p->J);
   p->exact = exact;
   bool fresh = exact;
   if (!exact) {
@@ -335,25 +337,19 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
       Point<N> q;
       q.x = p->x + alpha * d;
       if (P.symmetric) P.gauge(&q.x);
-      // (Where the start had no exact derivative, the chart is degenerate nearby: the trial points go without.)
-      const bool q_exact = exact && P.residualJacobian(q.x, t, &q.R, &q.J);
-      if (!q_exact && !P.residual(q.x, t, &q.R, &q.chart)) continue;
+      if (!P.residual(q.x, t, &q.R, &q.chart)) continue;
       const double qn = q.R.template lpNorm<Eigen::Infinity>();
       if (qn < (1.0 - 0.25 * alpha * (fresh ? 1.0 : 0.0)) * rn || qn <= tol(q.x)) {
-        if (q_exact) {
-          p->J = q.J;
-        } else {
-          // Broyden's rank-one update with the step actually taken.
-          const VecN<N> s = q.x - p->x;
-          p->J += ((q.R - p->R) - p->J * s) * s.transpose() / s.squaredNorm();
-          p->chart = q.chart;
-        }
-        chart_current = !q_exact;
-        p->exact = q_exact;
+        // Broyden's rank-one update with the step actually taken.
+        const VecN<N> s = q.x - p->x;
+        p->J += ((q.R - p->R) - p->J * s) * s.transpose() / s.squaredNorm();
+        p->exact = false;
         p->x = q.x;
         p->R = q.R;
+        p->chart = q.chart;
+        chart_current = true;
         rn = qn;
-        fresh = q_exact;
+        fresh = false;
         accepted = true;
         ++p->iterations;
         break;
