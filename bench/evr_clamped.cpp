@@ -8,6 +8,8 @@
 //   cf          closed form (clamped.h): solveClampedWrench / solveClampedPose, no search for other equilibria
 //   shoot_*     shooting over the Cosserat ODE (shooting.h), Levenberg-Marquardt, GSL rk8pd or rkf45 at tolerance
 //               tol (abs = rel), the solve stopped at a scaled residual of 10 tol (>= 1e-12)
+//   shoot_rk4   the same with a fixed-step RK4 of `tol` steps over the rod (as continuum-robot users run it, Till et al.
+//               2019's examples), the solve stopped at a scaled residual of 1e-12
 // Starts: cold = the unloaded rod (closed form: continuation from it; shooting: its base wrench, zero, the naive
 // start); warm = the previous solution of a sweep (the same problem at 95 % of the load, or 95 % of the way along
 // the pose path from the straight rod).
@@ -16,6 +18,7 @@
 // repeated runs (bench_common.h).
 #include "evr_clamped.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -120,12 +123,14 @@ std::string fmt(const char* f, double v) {
 
 std::string us(double s) { return s > 0.0 ? fmt("%.3g", s * 1e6) : "-"; }
 
-/// The cheapest converged shooting row with error <= target for (id, start, method prefix).
-const Row* cheapest(const std::vector<Row>& rows, const std::string& id, const std::string& start, double target) {
+/// The cheapest converged shooting row with error <= target for (id, start): adaptive steppers (rk8pd, rkf45), or with
+/// @p rk4 the fixed-step RK4 ones.
+const Row* cheapest(const std::vector<Row>& rows, const std::string& id, const std::string& start, double target,
+                    bool rk4 = false) {
   const Row* best = nullptr;
   for (const Row& r : rows)
-    if (r.id == id && r.start == start && r.method.rfind("shoot", 0) == 0 && r.converged && r.error <= target &&
-        (!best || r.time < best->time))
+    if (r.id == id && r.start == start && r.method.rfind("shoot", 0) == 0 && (r.method == "shoot_rk4") == rk4 &&
+        r.converged && r.error <= target && (!best || r.time < best->time))
       best = &r;
   return best;
 }
@@ -177,6 +182,49 @@ void runCase(const Case& c, bool quick, double budget, std::vector<Row>* rows, s
     q.converged = w.ok();
     q.work = w.evaluations;
     rows->push_back(q);
+  }
+  // The closed form before issue 17 (forward-difference and Broyden Jacobians: ClampedOptions::exact_jacobian false).
+  {
+    ClampedOptions fd = ns;
+    fd.exact_jacobian = false;
+    for (const char* start : {"cold", "warm"}) {
+      const bool warm = std::strcmp(start, "warm") == 0;
+      auto run = [&] {
+        return warm ? (wrench ? continueClampedWrench(rod, prev.selected, F, M, fd)
+                              : continueClampedPose(rod, prev.selected, target, fd))
+                    : (wrench ? solveClampedWrench(rod, F, M, fd) : solveClampedPose(rod, target, fd));
+      };
+      const ClampedSolution s0 = run();
+      Row r{c.kind, c.id, "cf_fd", start};
+      r.converged = s0.ok();
+      r.error = std::max((s0.selected.tip_pose.position - r_ref).norm() / L, 1e-17);
+      r.work = s0.evaluations;
+      r.time = medianTime([&] { return run().selected.tip_pose.position.x(); }, budget).median;
+      rows->push_back(r);
+    }
+  }
+  // Fixed-step RK4 shooting over a range of step counts, cold and warm.
+  const std::vector<int> rk4_steps = quick ? std::vector<int>{32, 128, 512} : std::vector<int>{8, 16, 32, 64, 128, 256,
+                                                                                             512, 1024, 2048, 4096};
+  for (int steps : rk4_steps) {
+    ShootingOptions so;
+    so.ode.stepper = Stepper::RK4;
+    so.ode.fixed_steps = static_cast<std::size_t>(steps);
+    so.tolerance = 1e-12;
+    for (const char* start : {"cold", "warm"}) {
+      const bool warm = std::strcmp(start, "warm") == 0;
+      const Vec3 n0 = warm ? prev.selected.base_force : Vec3::Zero();
+      const Vec3 m00 = warm ? prev.selected.base_moment : Vec3::Zero();
+      auto run = [&] { return wrench ? shootClampedWrench(rod, F, M, m00, so) : shootClampedPose(rod, target, n0, m00, so); };
+      const ShootingResult sr = run();
+      Row r{c.kind, c.id, "shoot_rk4", start};
+      r.tol = steps;
+      r.converged = sr.converged;
+      r.error = sr.converged ? std::max((sr.tip.r - r_ref).norm() / L, 1e-17) : 1.0;
+      r.work = sr.evaluations;
+      r.time = medianTime([&] { return run().residual; }, budget, 3, 51).median;
+      rows->push_back(r);
+    }
   }
   // Shooting over a range of tolerances, both steppers, cold (naive zero start) and warm (previous solution).
   std::vector<double> tols = quick ? std::vector<double>{1e-6, 1e-9, 1e-12}
@@ -278,14 +326,16 @@ void writePlots(const std::string& dir, const std::string& images, const std::ve
   for (const Case& c : cs) {
     gp << "set title '" << c.id << "' noenhanced\n"
        << "plot 1e-9 w l dt 2 lc rgb '#888888' t '1e-9 L'";
-    const char* series[][4] = {{"shoot_rk8pd", "cold", "#d95f02", "rk8pd cold"},
+    const char* series[][4] = {{"shoot_rk4", "cold", "#66a61e", "RK4 cold"},
+                               {"shoot_rk4", "warm", "#a6d854", "RK4 warm"},
+                               {"shoot_rk8pd", "cold", "#d95f02", "rk8pd cold"},
                                {"shoot_rk8pd", "warm", "#e6ab02", "rk8pd warm"},
                                {"shoot_rkf45", "cold", "#7570b3", "rkf45 cold"},
                                {"shoot_rkf45", "warm", "#a6761d", "rkf45 warm"},
                                {"cf", "cold", "#000000", "closed form cold"},
                                {"cf", "warm", "#1b9e77", "closed form warm"}};
-    for (int k = 0; k < 6; ++k) {
-      const bool cf = k >= 4;
+    for (int k = 0; k < 8; ++k) {
+      const bool cf = k >= 6;
       gp << ", \\\n  'clamped_error_vs_runtime.csv' using (strcol(2) eq '" << c.id << "' && strcol(3) eq '"
          << series[k][0] << "' && strcol(4) eq '" << series[k][1] << "' && $8 == 1 ? $6 : 1/0):7 w "
          << (cf ? "p pt 7 ps 1.6" : "lp pt 6 ps 0.7") << " lc rgb '" << series[k][2] << "' t '" << series[k][3] << "'";
@@ -381,34 +431,59 @@ int runClampedEvr(const std::string& dir, bool quick, bool plot, double budget, 
   const NaiveStats np = naiveShooting(true, quick ? 4 : 20, &ncsv);
   // Table.
   std::ostringstream md;
-  md << "| case | closed form cold [us] | closed form warm [us] | closed-form error | shooting cold at 1e-9 L "
-        "[us] (setting) | shooting warm at 1e-9 L [us] (setting) | cold ratio | warm ratio | best shooting error "
-        "(time [us]) |\n|---|---|---|---|---|---|---|---|---|\n";
-  double worst_warm = 0.0, worst_cold = 0.0, min_ratio_cold = 1e300, min_ratio_warm = 1e300;
+  md << "| case | closed form cold [us] (before: differences) | closed form warm [us] (before) | closed-form error | "
+        "shooting cold at 1e-9 L "
+        "[us] (setting) | shooting warm at 1e-9 L [us] (setting) | cold ratio | warm ratio | RK4 shooting cold at 1e-9 L "
+        "[us] (steps) | RK4 shooting warm at 1e-9 L [us] (steps) | RK4 cold ratio | RK4 warm ratio | best shooting "
+        "error (time [us]) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  auto before = [&](const std::string& id, const char* start) {
+    const Row* r = find(rows, id, "cf_fd", start);
+    return r ? " (" + us(r->time) + ")" : std::string();
+  };
+  double worst_warm_w = 0.0, worst_warm_p = 0.0, worst_cold = 0.0, min_ratio_cold = 1e300, min_ratio_warm = 1e300;
+  std::vector<double> rk4_cold, rk4_warm;
   for (const Case& c : cs) {
     const Row* cc = find(rows, c.id, "cf", "cold");
     const Row* cw = find(rows, c.id, "cf", "warm");
     if (!cc || !cw) continue;
     const Row* sc = cheapest(rows, c.id, "cold", 1e-9);
     const Row* sw = cheapest(rows, c.id, "warm", 1e-9);
+    const Row* kc = cheapest(rows, c.id, "cold", 1e-9, true);
+    const Row* kw = cheapest(rows, c.id, "warm", 1e-9, true);
     const Row* best = nullptr;
     for (const Row& r : rows)
       if (r.id == c.id && r.method.rfind("shoot", 0) == 0 && r.converged && (!best || r.error < best->error)) best = &r;
     auto setting = [](const Row* r) {
       return r ? us(r->time) + " (" + r->method.substr(6) + " " + fmt("%.0e", r->tol) + ")" : std::string("no convergence");
     };
+    auto steps = [](const Row* r) {
+      return r ? us(r->time) + " (" + fmt("%.0f", r->tol) + ")" : std::string("no convergence");
+    };
     worst_cold = std::max(worst_cold, cc->time);
-    worst_warm = std::max(worst_warm, cw->time);
+    (c.kind == "wrench" ? worst_warm_w : worst_warm_p) = std::max(c.kind == "wrench" ? worst_warm_w : worst_warm_p, cw->time);
     if (sc) min_ratio_cold = std::min(min_ratio_cold, sc->time / cc->time);
     if (sw) min_ratio_warm = std::min(min_ratio_warm, sw->time / cw->time);
-    md << "| `" << c.id << "` " << c.desc << " | " << us(cc->time) << " | " << us(cw->time) << " | "
+    if (kc) rk4_cold.push_back(kc->time / cc->time);
+    if (kw) rk4_warm.push_back(kw->time / cw->time);
+    md << "| `" << c.id << "` " << c.desc << " | " << us(cc->time) << before(c.id, "cold") << " | " << us(cw->time)
+       << before(c.id, "warm") << " | "
        << fmt("%.1e", cc->error) << " | " << setting(sc) << " | " << setting(sw) << " | "
        << (sc ? fmt("%.1f", sc->time / cc->time) : "-") << " | " << (sw ? fmt("%.1f", sw->time / cw->time) : "-")
-       << " | " << (best ? fmt("%.1e", best->error) + " (" + us(best->time) + ")" : "-") << " |\n";
+       << " | " << steps(kc) << " | " << steps(kw) << " | " << (kc ? fmt("%.1f", kc->time / cc->time) : "-") << " | "
+       << (kw ? fmt("%.1f", kw->time / cw->time) : "-") << " | "
+       << (best ? fmt("%.1e", best->error) + " (" + us(best->time) + ")" : "-") << " |\n";
   }
-  md << "\nTargets: warm solve <= 50 us: worst " << us(worst_warm) << " us; cold <= 1 ms: worst " << us(worst_cold)
-     << " us; shooting at 1e-9 L / closed form: smallest ratio " << fmt("%.1f", min_ratio_cold) << " (cold), "
-     << fmt("%.1f", min_ratio_warm) << " (warm).\n\n";
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  md << "\nTargets (issue 17): warm <= 10 us (dead load): worst " << us(worst_warm_w) << " us; warm <= 15 us (held tip): worst "
+     << us(worst_warm_p) << " us; cold <= 200 us: worst " << us(worst_cold)
+     << " us; against rk8pd shooting at 1e-9 L, >= 100 warm and >= 20 cold on every case: smallest ratio "
+     << fmt("%.1f", min_ratio_warm) << " (warm), " << fmt("%.1f", min_ratio_cold)
+     << " (cold); against fixed-step RK4 shooting at 1e-9 L, medians >= 100 warm and >= 20 cold: "
+     << fmt("%.1f", median(rk4_warm)) << " (warm), " << fmt("%.1f", median(rk4_cold)) << " (cold).\n\n";
   md << "Shooting from the naive start (zero base wrench, rk8pd 1e-11, Levenberg-Marquardt):\n\n"
      << "| problem | cases | converged | to the continued equilibrium | to another listed one | to one not listed |\n"
      << "|---|---|---|---|---|---|\n"

@@ -156,6 +156,8 @@ std::vector<CostRow> measureCosts(bool quick, double budget) {
     const Vec3 m_s = (1.5 + 2.0 * i) * Vec3(nd(g), nd(g), nd(g)).normalized();
     const CosseratState base = generalBase(rod, n_s, m_s);
     const std::string id = "general_" + std::to_string(i);
+    // The same equilibrium as a clamped chart (its base state is the clamp's): on the chart's own derivative.
+    const ClampedEquilibrium as_chart = clampedEquilibrium(clampedRod(rod, base.n, base.m));
     for (int cant = 0; cant < 2; ++cant) {
       StabilityVerdict v;
       const StabilityBoundary bd = cant ? StabilityBoundary::CANTILEVER : StabilityBoundary::BOTH_CLAMPED;
@@ -167,6 +169,15 @@ std::vector<CostRow> measureCosts(bool quick, double budget) {
                            budget)
                            .median;
       add(id, cant ? "cantilever" : "both ends", "general: integrated (rk8pd)", v, t, 0.0);
+      const double tc = medianTime(
+                            [&] {
+                              v = clampedStability(rod, as_chart, bd);
+                              return v.margin;
+                            },
+                            budget)
+                            .median;
+      add(id, cant ? "cantilever" : "both ends", v.chart ? "general: on the chart's derivative" : "general: chart (fallback)",
+          v, tc, 0.0);
     }
   }
   // Clamped equilibria as the node gets them (clamped.h solvers), tested by clampedStability along their chart
@@ -187,17 +198,25 @@ std::vector<CostRow> measureCosts(bool quick, double budget) {
       const ClampedSolution sol = solve();
       if (!sol.ok()) continue;
       const double t_solve = medianTime([&] { return solve().selected.energy; }, budget).median;
-      StabilityVerdict v;
       const StabilityBoundary bd = clampedBoundary(held);
-      const double t = medianTime(
-                           [&] {
-                             v = clampedStability(rod, sol.selected, bd);
-                             return v.margin;
-                           },
-                           budget)
-                           .median;
-      add(std::string(held ? "clamped_pose_" : "clamped_wrench_") + std::to_string(i % 2),
-          held ? "both ends" : "cantilever", "clamped: integrated along the chart", v, t, t_solve);
+      // Before (issue 10): the Jacobi equations integrated along the chart; after (issue 17): the chart's derivative.
+      for (bool chart : {false, true}) {
+        StabilityOptions so;
+        so.chart_derivative = chart;
+        StabilityVerdict v;
+        const double t = medianTime(
+                             [&] {
+                               v = clampedStability(rod, sol.selected, bd, so);
+                               return v.margin;
+                             },
+                             budget)
+                             .median;
+        add(std::string(held ? "clamped_pose_" : "clamped_wrench_") + std::to_string(i % 2),
+            held ? "both ends" : "cantilever",
+            chart ? (v.chart ? "clamped: on the chart's derivative" : "clamped: chart (fallback: integrated)")
+                  : "clamped: integrated along the chart (before)",
+            v, t, t_solve);
+      }
     }
   }
   return rows;

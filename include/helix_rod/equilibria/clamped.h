@@ -225,6 +225,9 @@ struct ClampedOptions {
   double min_step = 1e-7;    ///< smallest continuation step (fraction of the path)
   int max_iterations = 40;   ///< Newton iterations per solve from a start (search)
   double pose_start = 1e-3;  ///< CLAMPED_POSE: path fraction where the continuation starts (see solveClampedPose)
+  /// Newton's Jacobians from the chart's derivative (ClampedJacobian) where the chart is regular; false: forward
+  /// differences and Broyden updates only (the solver before it, for cross-checks and benchmarks).
+  bool exact_jacobian = true;
 };
 
 /// The answer to one clamped problem: the selected equilibrium and every other one the search found.

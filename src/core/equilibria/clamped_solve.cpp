@@ -75,6 +75,8 @@ template <int N>
 struct PathProblem {
   Rod rod;
   mutable long evals = 0;
+  /// ClampedOptions::exact_jacobian: false, residualJacobian reports "not available" (the differences of before).
+  bool exact = true;
   /// The residual is invariant under rotations about x (a tip on the x axis with a pure twist, at both ends of the
   /// path): the solutions form circles, the Jacobian has a null direction; Newton then takes the minimum-norm step
   /// in the other directions and fixes the gauge (gauge()).
@@ -120,6 +122,7 @@ struct WrenchProblem : PathProblem<3> {
     return R->allFinite();
   }
   bool residualJacobian(const VecN<3>& x, double t, VecN<3>* R, MatN<3>* J) const override {
+    if (!exact) return false;
     ++evals;
     const double A = rod.stiffness.A, L = rod.length;
     Vec3 F, M;
@@ -183,6 +186,7 @@ struct PoseProblem : PathProblem<6> {
     return R->allFinite();
   }
   bool residualJacobian(const VecN<6>& x, double t, VecN<6>* R, MatN<6>* J) const override {
+    if (!exact) return false;
     ++evals;
     const double A = rod.stiffness.A, L = rod.length;
     Vec3 n, m0, rt;
@@ -607,6 +611,7 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
   ClampedSolution sol;
   WrenchProblem P;
   P.rod = rod;
+  P.exact = opt.exact_jacobian;
   P.F0 = F0;
   P.M0 = M0;
   P.F1 = F;
@@ -731,6 +736,7 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   const double L = rod.length, A = rod.stiffness.A, C = rod.stiffness.C;
   PoseProblem P;
   P.rod = rod;
+  P.exact = opt.exact_jacobian;
   P.r0 = from.position;
   P.q0 = from.orientation.normalized();
   P.r1 = tip.position;
@@ -838,11 +844,12 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
   start.chart = previous.rod;
   const bool has_j = previous.has_jacobian && previous.jacobian_size == 3;
   start.J = has_j ? MatN<3>(previous.jacobian.topLeftCorner<3, 3>()) : MatN<3>::Identity();
-  start.exact = has_j && previous.jacobian_exact;
+  start.exact = has_j && previous.jacobian_exact && opt.exact_jacobian;
   const Vec3 F0 = previous.base_force, M0 = previous.tip_moment;
   // R at the start (the previous residual, ~0).
   WrenchProblem P;
   P.rod = rod;
+  P.exact = opt.exact_jacobian;
   P.F0 = P.F1 = F0;
   P.M0 = P.M1 = M0;
   // At t = 0 the path's load is the previous equilibrium's own: R = 0 exactly (its tip_moment is m0 - r(L) x n).
@@ -904,13 +911,14 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
   start.x << previous.base_force * (L * L / A), previous.base_moment * (L / A);
   PoseProblem P;
   P.rod = rod;
+  P.exact = opt.exact_jacobian;
   P.r0 = P.r1 = previous.tip_pose.position;
   P.q0 = P.q1 = previous.tip_pose.orientation;
   start.chart = previous.rod;
   start.R.setZero();  // the previous tip pose is its chart's own
   if (previous.has_jacobian && previous.jacobian_size == 6) {
     start.J = previous.jacobian;
-    start.exact = previous.jacobian_exact;
+    start.exact = previous.jacobian_exact && opt.exact_jacobian;
   } else {
     VecN<6> R;
     start.exact = P.residualJacobian(start.x, 0.0, &R, &start.J);
