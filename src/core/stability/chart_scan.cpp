@@ -234,7 +234,7 @@ ScanOutcome scanChartBothClamped(const ClampedJacobian& J, const ClampedRod& c, 
     point(x);
     *Qd = jacobiMatrix(coefficients(cur, sc), sc.c, Vec3::Zero()) * Q;
   };
-  Z12 Zr;
+  Z12 Zr = Z12::Zero();
   ScanOutcome out = chartScan<6>(h0, horizon, fields, slope, &Zr);
   if (out.ok && out.found) {
     Eigen::JacobiSVD<M6> svd(M6(Zr.topRows<6>()), Eigen::ComputeFullV);
@@ -272,7 +272,7 @@ ScanOutcome scanChartCantilever(const ClampedJacobian& J, const ClampedRod& c, b
     point(x);
     *Qd = -cantileverJacobiMatrix(coefficients(cur, sc), sc.c, Vec3::Zero()) * Q;  // d/dx = -d/ds
   };
-  Z6 Zr;
+  Z6 Zr = Z6::Zero();
   ScanOutcome out = chartScan<3>(h0, horizon, fields, slope, &Zr);
   if (out.ok && out.found) {
     Eigen::JacobiSVD<M3> svd(M3(Zr.topRows<3>()), Eigen::ComputeFullV);
