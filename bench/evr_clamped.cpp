@@ -13,9 +13,11 @@
 // Starts: cold = the unloaded rod (closed form: continuation from it; shooting: its base wrench, zero, the naive
 // start); warm = the previous solution of a sweep (the same problem at 95 % of the load, or 95 % of the way along
 // the pose path from the straight rod).
-// Error: |r(L) - r_ref(L)| / L, r_ref = the closed form's tip, itself checked against a Cosserat integration of its
-// base wrench at tolerance 1e-14 (that difference is the closed form's own error in the table). Time: median of
-// repeated runs (bench_common.h).
+// Error: dead load, |r(L) - r_ref(L)| / L of the method's own tip; held tip (whose tip every converged method puts on
+// the target), |r(L/2) - r_ref(L/2)| / L of the method's base wrench integrated at tolerance 1e-13 (the equilibrium's
+// own error). r_ref = the closed form, itself checked against a Cosserat integration of its base wrench at tolerance
+// 1e-14 (that difference is the closed form's own error in the table). Time: median of repeated runs
+// (bench_common.h).
 #include "evr_clamped.h"
 
 #include <algorithm>
@@ -159,6 +161,18 @@ void runCase(const Case& c, bool quick, double budget, std::vector<Row>* rows, s
   }
   const Vec3 r_ref = ref.selected.tip_pose.position;
   const double cf_err = odeCheck(rod, ref.selected.base_force, ref.selected.base_moment, r_ref);
+  // A held tip: the shape's error at mid-rod from the method's base wrench (its tip is on the target whatever it is).
+  const Vec3 r_mid = clampedPose(ref.selected.rod, 0.5 * L).position;
+  auto midError = [&](const Vec3& n, const Vec3& m0) {
+    CosseratOptions o;
+    o.abs_tol = o.rel_tol = 1e-13;
+    const CosseratResult co = integrateCosserat(rod.stiffness, clampBaseState(n, m0), 0.0, 0.5 * L, 2, o);
+    return co.ok ? (co.states.back().r - r_mid).norm() / L : 1.0;
+  };
+  auto shootError = [&](const ShootingResult& sr) {
+    if (!sr.converged) return 1.0;
+    return std::max(wrench ? (sr.tip.r - r_ref).norm() / L : midError(sr.base_force, sr.base_moment), 1e-17);
+  };
   // Closed form, cold and warm.
   {
     Row r{c.kind, c.id, "cf", "cold"};
@@ -166,7 +180,7 @@ void runCase(const Case& c, bool quick, double budget, std::vector<Row>* rows, s
                const ClampedSolution s = wrench ? solveClampedWrench(rod, F, M, ns) : solveClampedPose(rod, target, ns);
                return s.selected.tip_pose.position.x();
              }, budget).median;
-    r.error = std::max(cf_err, 1e-17);
+    r.error = std::max({cf_err, wrench ? 0.0 : midError(ref.selected.base_force, ref.selected.base_moment), 1e-17});
     r.converged = true;
     r.work = ref.evaluations;
     rows->push_back(r);
@@ -178,7 +192,8 @@ void runCase(const Case& c, bool quick, double budget, std::vector<Row>* rows, s
                                                 : continueClampedPose(rod, prev.selected, target, ns);
                return s.selected.tip_pose.position.x();
              }, budget).median;
-    q.error = std::max({(w.selected.tip_pose.position - r_ref).norm() / L, cf_err, 1e-17});
+    q.error = std::max({(w.selected.tip_pose.position - r_ref).norm() / L, cf_err,
+                        wrench ? 0.0 : midError(w.selected.base_force, w.selected.base_moment), 1e-17});
     q.converged = w.ok();
     q.work = w.evaluations;
     rows->push_back(q);
@@ -197,7 +212,8 @@ void runCase(const Case& c, bool quick, double budget, std::vector<Row>* rows, s
       const ClampedSolution s0 = run();
       Row r{c.kind, c.id, "cf_fd", start};
       r.converged = s0.ok();
-      r.error = std::max((s0.selected.tip_pose.position - r_ref).norm() / L, 1e-17);
+      r.error = std::max({(s0.selected.tip_pose.position - r_ref).norm() / L,
+                          wrench ? 0.0 : midError(s0.selected.base_force, s0.selected.base_moment), 1e-17});
       r.work = s0.evaluations;
       r.time = medianTime([&] { return run().selected.tip_pose.position.x(); }, budget).median;
       rows->push_back(r);
@@ -220,7 +236,7 @@ void runCase(const Case& c, bool quick, double budget, std::vector<Row>* rows, s
       Row r{c.kind, c.id, "shoot_rk4", start};
       r.tol = steps;
       r.converged = sr.converged;
-      r.error = sr.converged ? std::max((sr.tip.r - r_ref).norm() / L, 1e-17) : 1.0;
+      r.error = shootError(sr);
       r.work = sr.evaluations;
       r.time = medianTime([&] { return run().residual; }, budget, 3, 51).median;
       rows->push_back(r);
@@ -245,7 +261,7 @@ void runCase(const Case& c, bool quick, double budget, std::vector<Row>* rows, s
         Row r{c.kind, c.id, name, start};
         r.tol = tol;
         r.converged = sr.converged;
-        r.error = sr.converged ? std::max((sr.tip.r - r_ref).norm() / L, 1e-17) : 1.0;
+        r.error = shootError(sr);
         r.work = sr.evaluations;
         r.time = medianTime([&] { return run().residual; }, budget, 3, 51).median;
         rows->push_back(r);

@@ -37,7 +37,7 @@ struct DualChart {
 
 /// Below this regularity the chart's dual derivative loses more than ~1e-10 (measured against the Jacobi equations
 /// integrated along the chart: its error grows like ~1e-15/regularity): the callers use an alternative there.
-constexpr double kRegular = 1e-6;
+constexpr double kRegular = kChartRegular;
 
 /// How far a chart is from the degenerate forms whose derivative the dual numbers cannot take accurately (each
 /// dimensionless, 0 on the form itself): the helix (k^2), the homoclinic orbit (1 - k^2), a turning point at a pole
@@ -65,7 +65,7 @@ enum class Built { kOk, kFail, kConstant, kDegenerate };
 /// there, out->regularity set); kFail: no chart (why).
 template <int N>
 Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, bool all_halves, DualChart<N>* out,
-                std::string* why, bool stop_if_degenerate = true) {
+                std::string* why, bool stop_if_degenerate = true, double min_regularity = kRegular) {
   using D = Dual<N>;
   const Stiffness& k = rod.stiffness;
   const double A = k.A, L = rod.length;
@@ -119,7 +119,7 @@ Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, boo
     // The base's phase on its orbit: sn^2 = (g0 - g1)/(g2 - g1), cn^2 = (g2 - g0)/(g2 - g1) (values).
     const double xr1 = -(av.off[ar.A[0]] + ar.y[0]), xr2 = av.off[ar.A[1]] + ar.y[1], den = xr1 + xr2;
     out->regularity = regularity(cv, den > 0.0 ? xr1 / den : 0.0, den > 0.0 ? xr2 / den : 1.0, L);
-    if (stop_if_degenerate && out->regularity < kRegular) return Built::kDegenerate;
+    if (stop_if_degenerate && out->regularity < min_regularity) return Built::kDegenerate;
   }
   out->u0 = basePhase(cb.b, an, ad);
   if (!std::isfinite(out->u0.v)) {
@@ -234,7 +234,7 @@ Eigen::Matrix<double, 6, 6> constantAt(const ConstantJacobi& cj, double s) {
 }  // namespace
 
 bool chartDerivative(const Rod& rod, const Vec3& n, const Vec3& m0, bool vary_force, double s, Pose* pose,
-                     Eigen::Matrix<double, 6, 6>* J, std::string* why) {
+                     Eigen::Matrix<double, 6, 6>* J, std::string* why, double min_regularity) {
   std::string msg;
   J->setZero();
   Built b;
@@ -244,14 +244,14 @@ bool chartDerivative(const Rod& rod, const Vec3& n, const Vec3& m0, bool vary_fo
     V3<Dual<6>> nd, md;
     seed<6>(n, m0, &nd, &md);
     DualChart<6> ch;
-    b = buildDual<6>(rod, nd, md, false, &ch, &msg);
+    b = buildDual<6>(rod, nd, md, false, &ch, &msg, true, min_regularity);
     reg = ch.regularity;
     if (b == Built::kOk) ok = evalDual<6>(ch, s, 0, pose, J);
   } else {
     V3<Dual<3>> nd, md;
     seed<3>(n, m0, &nd, &md);
     DualChart<3> ch;
-    b = buildDual<3>(rod, nd, md, false, &ch, &msg);
+    b = buildDual<3>(rod, nd, md, false, &ch, &msg, true, min_regularity);
     reg = ch.regularity;
     if (b == Built::kOk) ok = evalDual<3>(ch, s, 3, pose, J);
   }
@@ -276,6 +276,12 @@ bool chartDerivative(const Rod& rod, const Vec3& n, const Vec3& m0, bool vary_fo
   }
   if (why) *why = msg;
   return false;
+}
+
+double chartRegularity(const ClampedRod& c) {
+  if (!c.ok || c.form != ClampedForm::ELLIPTIC || c.curve.is_helix) return 1.0;
+  const double cn2 = c.base_point.cn2;
+  return regularity(c.curve, 1.0 - cn2, cn2, c.rod.length);
 }
 
 }  // namespace detail

@@ -130,7 +130,7 @@ struct WrenchProblem : PathProblem<3> {
     const Vec3 m0 = x * (A / L);
     Pose tip;
     Eigen::Matrix<double, 6, 6> D;
-    if (!detail::chartDerivative(rod, F, m0, false, L, &tip, &D)) return false;
+    if (!detail::chartDerivative(rod, F, m0, false, L, &tip, &D, nullptr, detail::kNewtonRegular)) return false;
     *R = (m0 - tip.position.cross(F) - M) * (L / A);
     // m(L) = m(0) - r(L) x F: dR/dx = I + [F]x dr(L)/dm(0) (the scales L/A and A/L cancel).
     *J = Eigen::Matrix3d::Identity() + hat(F) * D.block<3, 3>(0, 3);
@@ -195,7 +195,7 @@ struct PoseProblem : PathProblem<6> {
     target(t, &rt, &qt);
     Pose tip;
     Eigen::Matrix<double, 6, 6> D;
-    if (!detail::chartDerivative(rod, n, m0, true, L, &tip, &D)) return false;
+    if (!detail::chartDerivative(rod, n, m0, true, L, &tip, &D, nullptr, detail::kNewtonRegular)) return false;
     R->head<3>() = (tip.position - rt) / L;
     const Vec3 th = rotationVector(qt.conjugate() * tip.orientation);
     R->tail<3>() = th;
@@ -306,7 +306,10 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
     }
     return ok;
   };
-  const bool exact = P.residualJacobian(p->x, t, &p->R, &p->J);
+  // Not where the point's previous chart (a continuation's last point) sat at a degenerate form: the dual evaluation
+  // would only find that out at its own cost.
+  const bool exact = !(p->chart.ok && detail::chartRegularity(p->chart) < detail::kNewtonRegular) &&
+                     P.residualJacobian(p->x, t, &p->R, &p->J);
   p->exact = exact;
   bool fresh = exact;
   if (!exact) {
