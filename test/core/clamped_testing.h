@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,19 @@ inline ChartErrors compareWithCosserat(const ClampedRod& c, std::size_t n_out = 
   }
   e.ok = true;
   return e;
+}
+
+/// A random unit vector (isotropic).
+inline Vec3 randomUnit(std::mt19937_64& g) {
+  std::normal_distribution<double> N(0.0, 1.0);
+  Vec3 v(N(g), N(g), N(g));
+  return v / v.norm();
+}
+
+/// A log-uniform random number in [lo, hi].
+inline double logUniform(std::mt19937_64& g, double lo, double hi) {
+  std::uniform_real_distribution<double> U(std::log(lo), std::log(hi));
+  return std::exp(U(g));
 }
 
 /// A rod by its material and geometry (E [Pa], nu, d [m], L [m]).

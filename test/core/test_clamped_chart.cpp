@@ -32,17 +32,6 @@ Case dimensionless(const std::string& name, const Rod& rod, const Vec3& nh, cons
   return {name, rod, nh * A / (L * L), mh * A / L};
 }
 
-Vec3 randomUnit(std::mt19937_64& g) {
-  std::normal_distribution<double> N(0.0, 1.0);
-  Vec3 v(N(g), N(g), N(g));
-  return v / v.norm();
-}
-
-double logUniform(std::mt19937_64& g, double lo, double hi) {
-  std::uniform_real_distribution<double> U(std::log(lo), std::log(hi));
-  return std::exp(U(g));
-}
-
 /// Checks a case against the Cosserat integrator; prints one line.
 ChartErrors check(const Case& c, double tol_pos = 1e-10, double tol_frame = 1e-10, Status expect = Status::GENERAL,
                   bool check_status = false) {

@@ -97,17 +97,6 @@ void compare(const ClampedRod& c, Errors* e, double tol_int, double tol_fd, cons
   ++e->n;
 }
 
-Vec3 randomUnit(std::mt19937_64& g) {
-  std::normal_distribution<double> N(0.0, 1.0);
-  Vec3 v(N(g), N(g), N(g));
-  return v / v.norm();
-}
-
-double logUniform(std::mt19937_64& g, double lo, double hi) {
-  std::uniform_real_distribution<double> U(std::log(lo), std::log(hi));
-  return std::exp(U(g));
-}
-
 ClampedRod chart(const Rod& rod, const Vec3& nh, const Vec3& mh) {
   const double A = rod.stiffness.A, L = rod.length;
   return clampedRod(rod, nh * A / (L * L), mh * A / L);

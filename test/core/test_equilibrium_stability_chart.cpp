@@ -19,12 +19,7 @@ namespace {
 using testing::decadeRods;
 using testing::makeRod;
 using testing::NamedRod;
-
-Vec3 randomUnit(std::mt19937_64& g) {
-  std::normal_distribution<double> N(0.0, 1.0);
-  Vec3 v(N(g), N(g), N(g));
-  return v / v.norm();
-}
+using testing::randomUnit;
 
 struct Tally {
   int chart = 0, other = 0, unstable = 0, found = 0;

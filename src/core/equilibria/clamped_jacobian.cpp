@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "../stability/jacobi.h"
 #include "clamped_impl.h"
@@ -240,21 +241,19 @@ bool chartDerivative(const Rod& rod, const Vec3& n, const Vec3& m0, bool vary_fo
   Built b;
   bool ok = false;
   double reg = 1.0;
-  if (vary_force) {
-    V3<Dual<6>> nd, md;
-    seed<6>(n, m0, &nd, &md);
-    DualChart<6> ch;
-    b = buildDual<6>(rod, nd, md, false, &ch, &msg, true, min_regularity);
+  auto with = [&](auto width) {
+    constexpr int N = decltype(width)::value;
+    V3<Dual<N>> nd, md;
+    seed<N>(n, m0, &nd, &md);
+    DualChart<N> ch;
+    b = buildDual<N>(rod, nd, md, false, &ch, &msg, true, min_regularity);
     reg = ch.regularity;
-    if (b == Built::kOk) ok = evalDual<6>(ch, s, 0, pose, J);
-  } else {
-    V3<Dual<3>> nd, md;
-    seed<3>(n, m0, &nd, &md);
-    DualChart<3> ch;
-    b = buildDual<3>(rod, nd, md, false, &ch, &msg, true, min_regularity);
-    reg = ch.regularity;
-    if (b == Built::kOk) ok = evalDual<3>(ch, s, 3, pose, J);
-  }
+    if (b == Built::kOk) ok = evalDual<N>(ch, s, N == 6 ? 0 : 3, pose, J);
+  };
+  if (vary_force)
+    with(std::integral_constant<int, 6>());
+  else
+    with(std::integral_constant<int, 3>());
   if (b == Built::kOk) {
     if (!ok && why) *why = "the derivative is not finite at s";
     return ok;

@@ -46,16 +46,11 @@ struct ConstantsT {
 template <class T> struct ConstantsOf { using type = ConstantsT<T>; };
 template <> struct ConstantsOf<double> { using type = EllipticConstants; };
 
-/// EllipticRootData in any scalar.
+/// EllipticRootData in any scalar (the same fields, see elliptic.h).
 template <class T>
 struct RootDataT {
-  T g1 = 0.0, g2 = 0.0, g3 = 0.0;
-  T dg = 0.0, g31 = 0.0, g32 = 0.0;
-  T om1 = 0.0, op1 = 0.0, om2 = 0.0, op2 = 0.0;
-  T apg1 = 0.0, apg2 = 0.0;
-  T w1 = 0.0, w2 = 0.0;
-  T pm_la = 0.0;
-  T lpm = 0.0, lmm = 0.0;
+  T g1 = 0.0, g2 = 0.0, g3 = 0.0, dg = 0.0, g31 = 0.0, g32 = 0.0, om1 = 0.0, op1 = 0.0, om2 = 0.0, op2 = 0.0;
+  T apg1 = 0.0, apg2 = 0.0, w1 = 0.0, w2 = 0.0, pm_la = 0.0, lpm = 0.0, lmm = 0.0;
   bool is_helix = false;
 };
 template <class T> struct RootDataOf { using type = RootDataT<T>; };

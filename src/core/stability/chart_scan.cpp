@@ -193,14 +193,47 @@ ScanOutcome chartScan(double h0, double horizon, const Fields& fields, const Slo
       return out;
     }
   }
-  out.ok = true;
-  if (!found) return out;
-  out.found = true;
-  out.x_root = scanner.root();
-  out.double_root = scanner.doubleRoot();
+  if (!completeScan(&out, scanner, found)) return out;
   if (!fields(out.x_root, Zroot)) {
     out.ok = false;
     out.message = "the chart's derivative is not available at the conjugate point";
+  }
+  return out;
+}
+
+}  // namespace
+
+namespace {
+
+/// The scan of one problem: x = 0 .. horizon, the chart at s = L (s0 + dir x); @p build(point) the fields, @p generator
+/// (point) the matrix of their d/dx; the combination is the null vector of the pose block at the root.
+template <int NX, typename Zm, typename Build, typename Generator>
+ScanOutcome scanOnChart(const ClampedJacobian& J, const Scales& sc, double s0, double dir, double h0, double horizon,
+                        const Build& build, const Generator& generator) {
+  ChartPoint cur;
+  double cur_x = std::nan("");
+  auto point = [&](double x) {
+    if (!(x == cur_x)) {
+      if (!chartPoint(J, sc, s0 + dir * x, &cur)) return false;
+      cur_x = x;
+    }
+    return true;
+  };
+  auto fields = [&](double x, Zm* Z) {
+    if (!point(x)) return false;
+    *Z = build(cur);
+    return true;
+  };
+  auto slope = [&](double x, const Zm& Q, Zm* Qd) {
+    point(x);
+    *Qd = generator(cur) * Q;
+  };
+  Zm Zr = Zm::Zero();
+  ScanOutcome out = chartScan<NX>(h0, horizon, fields, slope, &Zr);
+  if (out.ok && out.found) {
+    using Xm = Eigen::Matrix<double, NX, NX>;
+    Eigen::JacobiSVD<Xm> svd(Xm(Zr.template topRows<NX>()), Eigen::ComputeFullV);
+    out.combination = Eigen::VectorXd(svd.matrixV().col(NX - 1).normalized());
   }
   return out;
 }
@@ -216,69 +249,27 @@ ScanOutcome scanChartBothClamped(const ClampedJacobian& J, const ClampedRod& c, 
     return o;
   }
   const double h0 = kChartSpacing * stepCap(coefficients(p0, sc), sc.c, spacing);
-  ChartPoint cur;
-  double cur_x = std::nan("");
-  auto point = [&](double x) {
-    if (!(x == cur_x)) {
-      if (!chartPoint(J, sc, x, &cur)) return false;
-      cur_x = x;
-    }
-    return true;
-  };
-  auto fields = [&](double x, Z12* Z) {
-    if (!point(x)) return false;
-    *Z = bothFields(cur, sc);
-    return true;
-  };
-  auto slope = [&](double x, const Z12& Q, Z12* Qd) {
-    point(x);
-    *Qd = jacobiMatrix(coefficients(cur, sc), sc.c, Vec3::Zero()) * Q;
-  };
-  Z12 Zr = Z12::Zero();
-  ScanOutcome out = chartScan<6>(h0, horizon, fields, slope, &Zr);
-  if (out.ok && out.found) {
-    Eigen::JacobiSVD<M6> svd(M6(Zr.topRows<6>()), Eigen::ComputeFullV);
-    out.combination = Eigen::VectorXd(svd.matrixV().col(5).normalized());
-  }
-  return out;
+  return scanOnChart<6, Z12>(
+      J, sc, 0.0, 1.0, h0, horizon, [&](const ChartPoint& p) { return bothFields(p, sc); },
+      [&](const ChartPoint& p) { return jacobiMatrix(coefficients(p, sc), sc.c, Vec3::Zero()); });
 }
 
 ScanOutcome scanChartCantilever(const ClampedJacobian& J, const ClampedRod& c, bool semi_tangential, double horizon,
                                 double spacing) {
   const Scales sc(c);
-  ScanOutcome fail;
   ChartPoint tip;
   CantileverSetup cs;
   if (!chartPoint(J, sc, 1.0, &tip) || !cantileverSetup(tip, sc, semi_tangential, &cs)) {
-    fail.message = "the chart's derivative gives no tip fields";
-    return fail;
+    ScanOutcome o;
+    o.message = "the chart's derivative gives no tip fields";
+    return o;
   }
   const double h0 = kChartSpacing * stepCap(coefficients(tip, sc), sc.c, spacing);
-  ChartPoint cur;
-  double cur_x = std::nan("");
-  auto point = [&](double x) {  // x from the tip: s = L (1 - x)
-    if (!(x == cur_x)) {
-      if (!chartPoint(J, sc, 1.0 - x, &cur)) return false;
-      cur_x = x;
-    }
-    return true;
-  };
-  auto fields = [&](double x, Z6* Z) {
-    if (!point(x)) return false;
-    *Z = cantileverFields(cur, sc, cs);
-    return true;
-  };
-  auto slope = [&](double x, const Z6& Q, Z6* Qd) {
-    point(x);
-    *Qd = -cantileverJacobiMatrix(coefficients(cur, sc), sc.c, Vec3::Zero()) * Q;  // d/dx = -d/ds
-  };
-  Z6 Zr = Z6::Zero();
-  ScanOutcome out = chartScan<3>(h0, horizon, fields, slope, &Zr);
-  if (out.ok && out.found) {
-    Eigen::JacobiSVD<M3> svd(M3(Zr.topRows<3>()), Eigen::ComputeFullV);
-    out.combination = Eigen::VectorXd(svd.matrixV().col(2).normalized());
-  }
-  return out;
+  // From the tip towards the base: s = L (1 - x), d/dx = -d/ds.
+  return scanOnChart<3, Z6>(
+      J, sc, 1.0, -1.0, h0, horizon, [&](const ChartPoint& p) { return cantileverFields(p, sc, cs); },
+      [&](const ChartPoint& p) { return Eigen::Matrix<double, 6, 6>(-cantileverJacobiMatrix(coefficients(p, sc), sc.c,
+                                                                                             Vec3::Zero())); });
 }
 
 bool sampleChartMode(const ClampedJacobian& J, const ClampedRod& c, bool cantilever, bool semi_tangential,

@@ -152,11 +152,7 @@ ScanOutcome scan(const Problem& pb, double horizon, double spacing) {
       break;
     }
   }
-  out.ok = true;
-  if (!found) return out;
-  out.found = true;
-  out.x_root = scanner.root();
-  out.double_root = scanner.doubleRoot();
+  if (!completeScan(&out, scanner, found)) return out;
   const Checkpoint<Zm, Tm>& c = checkpointBelow(out.x_root);
   out.combination = pb.combination(pb.pose(propagate(c, out.x_root)), c.T);
   return out;

@@ -315,11 +315,7 @@ ScanOutcome scanIntegrated(const IntegrationSetup& su, const Coefficients& q0, d
     out.message = "integration failed while locating the conjugate point";
     return out;
   }
-  out.ok = true;
-  if (!found) return out;
-  out.found = true;
-  out.x_root = scanner.root();
-  out.double_root = scanner.doubleRoot();
+  if (!completeScan(&out, scanner, found)) return out;
   const Checkpoint& c = checkpointBelow(out.x_root);
   Eigen::MatrixXd Zr;
   propagate(c, out.x_root, &Zr);

@@ -143,5 +143,15 @@ struct ScanOutcome {
   Eigen::VectorXd combination;  // null combination of the start columns at the root (unit)
 };
 
+/// Completes @p out at the end of a scan: ok, and when @p found the zero @p scanner located. Returns @p found.
+inline bool completeScan(ScanOutcome* out, const RootScanner& scanner, bool found) {
+  out->ok = true;
+  if (!found) return false;
+  out->found = true;
+  out->x_root = scanner.root();
+  out->double_root = scanner.doubleRoot();
+  return true;
+}
+
 }  // namespace stability_detail
 }  // namespace helix_rod
