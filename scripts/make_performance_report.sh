@@ -10,6 +10,8 @@
 #   --baseline REV     git revision whose bench_core is built and measured in the same run as the "before" of the
 #                      1 us solve section (default 178c656: the solver before issue 12 item 5, with bench_core's
 #                      --profile_iterations); skipped when the revision is not in the repository
+#   --baseline17 REV   git revision whose bench_core is the "before" of the chart's derivative section (default 476316f:
+#                      the clamped chart, solves and verdicts before issue 17, with their benchmarks)
 # Environment: PERF_BUILD_DIR (default /tmp/helix_rod_perf_build), PERF_OUT_DIR (default: docs/ of this tree).
 #
 # Needs cmake, a C++17 compiler, libeigen3-dev, libgsl-dev, gnuplot-nox (the PNGs), libbenchmark-dev (bench_core;
@@ -22,12 +24,15 @@ DOCS="${PERF_OUT_DIR:-$ROOT/docs}"
 QUICK=()
 BUDGET=(--budget 0.3)
 BASE_REV=178c656
+# The "before" of the chart's derivative (issue 17): main's core with bench_core's clamped benchmarks (476316f).
+BASE17_REV=476316f
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick) QUICK=(--quick); BUDGET=(); shift ;;
     --budget) BUDGET=(--budget "$2"); shift 2 ;;
     --baseline) BASE_REV="$2"; shift 2 ;;
-    --no-baseline) BASE_REV=""; shift ;;
+    --no-baseline) BASE_REV=""; BASE17_REV=""; shift ;;
+    --baseline17) BASE17_REV="$2"; shift 2 ;;
     -h|--help) sed -n 2,19p "$0"; exit 0 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
@@ -84,6 +89,26 @@ if [ "$HAVE_BENCH_CORE" = 1 ] && [ -n "$BASE_REV" ] && git -C "$ROOT" cat-file -
       --benchmark_color=false > "$TMP/bench_after.txt" 2> /dev/null
   fi
 fi
+# The "before" of issue 17: the clamped rows of the baseline17 revision's bench_core, timed right after this run's.
+HAVE_BASE17=0
+CLAMPED_FILTER='64_sin|^clamped(Rod|Pose|SolveWrench|SolvePose|Stability)/'
+if [ "$HAVE_BENCH_CORE" = 1 ] && [ -n "$BASE17_REV" ] && git -C "$ROOT" cat-file -e "$BASE17_REV^{commit}" 2>/dev/null; then
+  log "building the issue-17 baseline $BASE17_REV's bench_core"
+  BASE17_DIR="$BUILD/baseline_$BASE17_REV"
+  rm -rf "$BASE17_DIR/src"
+  mkdir -p "$BASE17_DIR/src"
+  git -C "$ROOT" archive "$BASE17_REV" | tar -x -C "$BASE17_DIR/src"
+  if cmake -S "$BASE17_DIR/src/bench" -B "$BASE17_DIR/build" -DCMAKE_BUILD_TYPE=Release >/dev/null &&
+     cmake --build "$BASE17_DIR/build" -j2 --target bench_core >/dev/null 2>&1; then
+    HAVE_BASE17=1
+    BASE17_BIN="$BASE17_DIR/build/bench_core"
+    log "timing the clamped benchmarks, before ($BASE17_REV) and after, back to back"
+    "$BASE17_BIN" "${BC[@]}" --benchmark_filter="$CLAMPED_FILTER" --benchmark_report_aggregates_only=true \
+      --benchmark_color=false > "$TMP/bench17_base.txt" 2> /dev/null
+    "$BUILD/bench_core" "${BC[@]}" --benchmark_filter="$CLAMPED_FILTER" --benchmark_report_aggregates_only=true \
+      --benchmark_color=false > "$TMP/bench17_after.txt" 2> /dev/null
+  fi
+fi
 # Instructions per call: callgrind counts only the timed loops (bench_core --profile_iterations), at N and 2N
 # iterations; the difference / N is one call, without the program's fixed cost. Repeatable on a shared machine.
 HAVE_CG=0
@@ -106,6 +131,17 @@ if [ "$HAVE_BENCH_CORE" = 1 ] && command -v valgrind >/dev/null && command -v ca
     before="-"
     case "$bm" in reference/*|solveWrench/*) [ "$HAVE_BASE" = 1 ] && before=$(instr "$BASE_BIN" "$bm") ;; esac
     echo "$bm $before $after" >> "$TMP/instr.txt"
+  done
+  # Issue 17: the clamped chart, its derivative, the solves and the verdicts, before and after.
+  : > "$TMP/instr17.txt"
+  for bm in clampedRod/generic clampedPose/generic clampedJacobian/generic clampedJacobian.at/generic \
+            clampedTipMomentJacobian/generic clampedSolveWrench/warm clampedSolvePose/warm \
+            clampedStability/both_ends/generic clampedStability/cantilever/generic \
+            clampedStability/both_ends/compressed clampedStability/cantilever/compressed; do
+    after=$(instr "$BUILD/bench_core" "$bm")
+    before="-"
+    [ "$HAVE_BASE17" = 1 ] && before=$(instr "$BASE17_BIN" "$bm")
+    echo "$bm $before $after" >> "$TMP/instr17.txt"
   done
   # Where they go: inclusive counts per function (after inlining) for the two paths on the paper load.
   for bm in solveWrench/paper solveWrenchSelected/paper; do
@@ -138,6 +174,31 @@ median_rows() {
     END { s = c["reference/64_sin"]; for (i = 1; i <= k; ++i) { n = order[i]; printf "%s %.0f %.0f %.4f\n", n, r[n], c[n], (s > 0 ? c[n] / s : 0) } }' "$1"
 }
 fmt_ns() { awk -v t="$1" 'BEGIN { if (t >= 1000) printf "%.2f us", t / 1000; else printf "%.0f ns", t }'; }
+chart17_section() {
+  echo
+  echo "## The chart's derivative (issue 17)"
+  echo
+  echo "The clamped chart, its derivative (\`ClampedJacobian\`, docs/clamped.md §1b), the clamped solves warm and cold"
+  echo "(w_3d, p_3d of docs/clamped.md) and the verdicts of clamped charts (docs/stability_of_equilibria.md), before"
+  echo "(revision \`$BASE17_REV\`: the same benchmarks on the core before issue 17) and after, timed back to back in this"
+  echo "run (median CPU time; wall time in the full output below) and counted by callgrind (instructions per call, the"
+  echo "figure the other jobs of this machine do not move)."
+  echo
+  if [ "$HAVE_BASE17" = 1 ]; then
+    echo "| benchmark | before: CPU time | after: CPU time | after / before |"
+    echo "|---|---|---|---|"
+    median_rows "$TMP/bench17_base.txt" | awk '$1 ~ /^clamped/ {print $1, $3}' | sort > "$TMP/b17.txt"
+    median_rows "$TMP/bench17_after.txt" | awk '$1 ~ /^clamped/ {print $1, $3}' | sort > "$TMP/a17.txt"
+    join -a 2 -e - -o 0,1.2,2.2 "$TMP/b17.txt" "$TMP/a17.txt" | awk '{printf "| %s | %s | %s ns | %s |\n", $1, ($2 == "-" ? "-" : $2 " ns"), $3, ($2 == "-" ? "-" : sprintf("%.2f", $3 / $2))}'
+    echo
+  fi
+  if [ "$HAVE_CG" = 1 ] && [ -s "$TMP/instr17.txt" ]; then
+    echo "| benchmark (callgrind) | before: instructions | after: instructions | after / before |"
+    echo "|---|---|---|---|"
+    awk '{printf "| %s | %s | %s | %s |\n", $1, $2, $3, ($2 == "-" || $2 == 0 ? "-" : sprintf("%.2f", $3 / $2))}' "$TMP/instr17.txt"
+    echo
+  fi
+}
 onems_section() {
   median_rows "$TMP/bench_core.txt" > "$TMP/rows.txt"
   echo
@@ -287,6 +348,7 @@ EOF
     sed -n '/^Ratios to the baseline/,$p' "$TMP/bench_core.txt"
     echo '```'
     onems_section
+    chart17_section
   fi
   cat <<EOF
 
