@@ -169,9 +169,11 @@ std::vector<CostRow> measureCosts(bool quick, double budget) {
                            budget)
                            .median;
       add(id, cant ? "cantilever" : "both ends", "general: integrated (rk8pd)", v, t, 0.0);
+      StabilityOptions on_chart;
+      on_chart.chart_derivative_cantilever = true;
       const double tc = medianTime(
                             [&] {
-                              v = clampedStability(rod, as_chart, bd);
+                              v = clampedStability(rod, as_chart, bd, on_chart);
                               return v.margin;
                             },
                             budget)
@@ -202,7 +204,7 @@ std::vector<CostRow> measureCosts(bool quick, double budget) {
       // Before (issue 10): the Jacobi equations integrated along the chart; after (issue 17): the chart's derivative.
       for (bool chart : {false, true}) {
         StabilityOptions so;
-        so.chart_derivative = chart;
+        so.chart_derivative = so.chart_derivative_cantilever = chart;
         StabilityVerdict v;
         const double t = medianTime(
                              [&] {

@@ -30,9 +30,10 @@ struct Tally {
 void compareVerdicts(const Rod& rod, const ClampedRod& c, StabilityBoundary bd, Tally* t, const std::string& name) {
   SCOPED_TRACE(name + " " + toString(bd));
   const ClampedEquilibrium e = clampedEquilibrium(c);
-  StabilityOptions integrated;
+  StabilityOptions on_chart, integrated;
+  on_chart.chart_derivative_cantilever = true;  // (both ends: the default)
   integrated.chart_derivative = false;
-  const StabilityVerdict a = clampedStability(rod, e, bd), b = clampedStability(rod, e, bd, integrated);
+  const StabilityVerdict a = clampedStability(rod, e, bd, on_chart), b = clampedStability(rod, e, bd, integrated);
   ASSERT_NE(a.stability, Stability::UNKNOWN) << a.note;
   ASSERT_NE(b.stability, Stability::UNKNOWN) << b.note;
   EXPECT_FALSE(b.chart);

@@ -88,11 +88,15 @@ struct StabilityOptions {
   /// Use the matrix-exponential propagator for helices and straight rods (false: integrate them like any other
   /// equilibrium; for cross-checks and benchmarks).
   bool closed_form = true;
-  /// Clamped charts (clampedStability): scan the chart's own derivative J(s) (ClampedJacobian, no integration);
-  /// false: integrate the Jacobi equations along the chart (rk8pd, the path before; for cross-checks). Charts of
-  /// constant coefficients use the matrix exponential either way, and near a degenerate form of the chart the
-  /// integrated path is taken (ClampedJacobian::displaced()).
+  /// Clamped charts held at both ends (clampedStability): scan the chart's own derivative J(s) (ClampedJacobian, no
+  /// integration; 1.9 x faster, 3.6 x fewer instructions); false: integrate the Jacobi equations along the chart
+  /// (rk8pd, the path before; for cross-checks). Charts of constant coefficients use the matrix exponential either
+  /// way, and near a degenerate form of the chart the integrated path is taken (ClampedJacobian::displaced()).
   bool chart_derivative = true;
+  /// The same for clamped cantilevers (the tip-side fields from the chart's derivative). Off by default: measured
+  /// slower than the integrated path (52-66 us against 30-53 us in one run, docs/stability_of_equilibria.md: a dual
+  /// evaluation costs ~5 chart evaluations and the cantilever's scan is short); true for cross-checks.
+  bool chart_derivative_cantilever = false;
   /// Scales the sample spacing of the scan (default 1: at most 1/4 L and 1 / |rates|, see the doc); smaller is
   /// finer and slower (cross-checks), in [0.01, 1].
   double spacing = 1.0;

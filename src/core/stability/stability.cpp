@@ -164,7 +164,7 @@ StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratSta
 
   // A clamped chart (not of constant coefficients, not near a degenerate form): its own derivative, no integration.
   ClampedJacobian chart_j;
-  if (!shape.helix && chart && opt.chart_derivative) {
+  if (!shape.helix && chart && (cantilever ? opt.chart_derivative_cantilever : opt.chart_derivative)) {
     chart_j = ClampedJacobian(*chart, false);
     if (!chart_j.ok() || chart_j.displaced() || chart_j.constantCoefficients()) chart_j = ClampedJacobian();
   }
