@@ -87,8 +87,9 @@ struct PathProblem {
   /// R(x; t) and the chart; false when the chart cannot be built.
   virtual bool residual(const VecN<N>& x, double t, VecN<N>* R, ClampedRod* chart) const = 0;
   /// R(x; t) and its exact Jacobian dR/dx from one evaluation of the chart's derivative (clamped_jacobian.h); false
-  /// where that is not available (near a degenerate form of the chart, or no chart): the caller differences.
-  virtual bool residualJacobian(const VecN<N>& x, double t, VecN<N>* R, MatN<N>* J) const = 0;
+  /// where that is not available (near a degenerate form of the chart, or no chart, or a problem without it): the
+  /// caller differences.
+  virtual bool residualJacobian(const VecN<N>&, double, VecN<N>*, MatN<N>*) const { return false; }
   /// dR/dt at fixed x (the predictor's right-hand side), @p R = R(x; t); false: the caller differences in t.
   virtual bool pathDerivative(const VecN<N>&, double, const VecN<N>&, VecN<N>*) const { return false; }
   /// Rounding floor of |R|_inf near x (the convergence tolerance).
