@@ -52,6 +52,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -125,6 +126,61 @@ std::size_t clampedSampleCount(const ClampedRod& c, double tolerance, std::size_
                                std::size_t max_samples);
 
 // ---------------------------------------------------------------------------------------------------------------
+// The chart's derivative (issue 17)
+// ---------------------------------------------------------------------------------------------------------------
+
+/**
+ * @brief J(s) = d(pose at s)/d(base wrench) of a chart, exact to rounding, at any s: the Jacobi fields of Bretl &
+ * McCarthy (IJRR 2014) that start at the clamp with no pose variation, i.e. the matrix whose determinant decides the
+ * stability of a rod held at both ends, and the Newton matrix of CLAMPED_POSE (at s = L).
+ *
+ * Rows: dr(s) [m] (3), then dphi(s) [rad] (3), the spatial rotation vector of the frame's variation (dQ = [dphi]x Q);
+ * columns: dn [N] (3), then dm(0) [N m] (3); base-frame components.
+ *
+ * How: ELLIPTIC charts are differentiated in forward mode, with dual numbers (value and six derivatives) through the
+ * chart's own code (the same stable forms, branches and special functions, templated over the scalar), the roots of
+ * the cubic getting their derivatives by the implicit function theorem on f's Taylor form at their anchor. Charts
+ * of constant coefficients (STRAIGHT, COUPLE and the exact helix, k = 0: a perturbation splits the double root, which
+ * the helix form cannot see) use the Jacobi equations' matrix exponential in the frame turning with them.
+ * docs/clamped.md lists the accuracy measured against the Jacobi equations integrated along the chart and against
+ * central differences, zone by zone.
+ *
+ * The s-independent part is computed once (about one dual chart build); at() costs about one dual evaluation.
+ */
+class ClampedJacobian {
+ public:
+  /// Not ok.
+  ClampedJacobian() = default;
+  /// The derivative of chart @p c (which must be ok). With @p allow_displaced false a chart near a degenerate form
+  /// is refused (not ok, quickly: before the displaced charts are built).
+  explicit ClampedJacobian(const ClampedRod& c, bool allow_displaced = true);
+  /// Whether at() is available; else message() says why (and at() returns zeros).
+  bool ok() const;
+  /// Why not ok, else empty.
+  const std::string& message() const;
+  /// Constant coefficients (STRAIGHT, COUPLE, exact helix): the matrix exponential is used.
+  bool constantCoefficients() const;
+  /// Near a degenerate form: the extrapolation from displaced base wrenches is used (see the class comment).
+  bool displaced() const;
+  /// J(s) at any real s; @p pose (optional) the pose at s from the same computation; @p ok (optional) whether it
+  /// could be evaluated (else zeros).
+  Eigen::Matrix<double, 6, 6> at(double s, Pose* pose = nullptr, bool* ok = nullptr) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
+};
+
+/// J(s) of chart @p c (ClampedJacobian(c).at(s)); zeros when the chart is not ok.
+Eigen::Matrix<double, 6, 6> clampedJacobian(const ClampedRod& c, double s);
+
+/**
+ * @brief d m(L)/d m(0) at fixed n (CLAMPED_WRENCH's Newton matrix and the cantilever's tip problem):
+ * m(L) = m(0) - r(L) x n, so d m(L)/d m(0) = I + [n]x dr(L)/dm(0). Zeros when the chart is not ok.
+ */
+Eigen::Matrix3d clampedTipMomentJacobian(const ClampedRod& c);
+
+// ---------------------------------------------------------------------------------------------------------------
 // The two boundary-value problems (CLAMPED_WRENCH, CLAMPED_POSE), solved over the chart
 // ---------------------------------------------------------------------------------------------------------------
 
@@ -151,10 +207,13 @@ struct ClampedEquilibrium {
   double residual = 0.0;
   int iterations = 0;   ///< Newton iterations that produced it (all continuation steps)
   /// Jacobian of the scaled boundary residual with respect to the scaled unknowns at this equilibrium (3 x 3 for a
-  /// dead load: m(0) L/A; 6 x 6 for a held tip: (n L^2/A, m(0) L/A)), by forward differences or its Broyden update
-  /// along the last continuation step (an approximation to ~1e-6): the start of a warm continuation.
+  /// dead load: m(0) L/A; 6 x 6 for a held tip: (n L^2/A, m(0) L/A)): exact, from the chart's derivative
+  /// (jacobian_exact), or near a degenerate form of the chart by forward differences or their Broyden update along
+  /// the last continuation step (an approximation to ~1e-6): the start of a warm continuation.
   Eigen::Matrix<double, 6, 6> jacobian = Eigen::Matrix<double, 6, 6>::Zero();
   bool has_jacobian = false;
+  /// jacobian is exact (from the chart's derivative, ClampedJacobian), not a difference or Broyden approximation.
+  bool jacobian_exact = false;
   int jacobian_size = 0;  ///< 3 (dead load) or 6 (held tip)
   bool ok() const { return status != Status::NO_EQUILIBRIUM && status != Status::INVALID_INPUT; }
 };
@@ -166,6 +225,9 @@ struct ClampedOptions {
   double min_step = 1e-7;    ///< smallest continuation step (fraction of the path)
   int max_iterations = 40;   ///< Newton iterations per solve from a start (search)
   double pose_start = 1e-3;  ///< CLAMPED_POSE: path fraction where the continuation starts (see solveClampedPose)
+  /// Newton's Jacobians from the chart's derivative (ClampedJacobian) where the chart is regular; false: forward
+  /// differences and Broyden updates only (the solver before it, for cross-checks and benchmarks).
+  bool exact_jacobian = true;
 };
 
 /// The answer to one clamped problem: the selected equilibrium and every other one the search found.

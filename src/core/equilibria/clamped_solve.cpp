@@ -9,6 +9,8 @@
 
 #include "helix_rod/equilibria/clamped.h"
 
+#include "clamped_jacobian.h"
+
 namespace helix_rod {
 
 ClampedEquilibrium clampedEquilibrium(const ClampedRod& c) {
@@ -53,11 +55,28 @@ Vec3 rotationVector(const Quat& q0) {
   return (2.0 * std::atan2(s, q.w()) / s) * q.vec();
 }
 
+inline Eigen::Matrix3d hat(const Vec3& x) {
+  Eigen::Matrix3d S;
+  S << 0.0, -x.z(), x.y(), x.z(), 0.0, -x.x(), -x.y(), x.x(), 0.0;
+  return S;
+}
+
+/// The inverse of SO(3)'s left Jacobian at the rotation vector @p th: d(log(exp(w) R)) = J_l^-1(log R) w.
+Eigen::Matrix3d leftJacobianInverse(const Vec3& th) {
+  const double a = th.norm();
+  const Eigen::Matrix3d W = hat(th);
+  const double c = a < 1e-4 ? 1.0 / 12.0 + a * a / 720.0
+                            : 1.0 / (a * a) - (1.0 + std::cos(a)) / (2.0 * a * std::sin(a));
+  return Eigen::Matrix3d::Identity() - 0.5 * W + c * W * W;
+}
+
 /// A boundary-value problem along a path t in [0, 1]: the scaled residual R(x; t) of the scaled unknowns x.
 template <int N>
 struct PathProblem {
   Rod rod;
   mutable long evals = 0;
+  /// ClampedOptions::exact_jacobian: false, residualJacobian reports "not available" (the differences of before).
+  bool exact = true;
   /// The residual is invariant under rotations about x (a tip on the x axis with a pure twist, at both ends of the
   /// path): the solutions form circles, the Jacobian has a null direction; Newton then takes the minimum-norm step
   /// in the other directions and fixes the gauge (gauge()).
@@ -67,6 +86,12 @@ struct PathProblem {
   virtual ~PathProblem() = default;
   /// R(x; t) and the chart; false when the chart cannot be built.
   virtual bool residual(const VecN<N>& x, double t, VecN<N>* R, ClampedRod* chart) const = 0;
+  /// R(x; t) and its exact Jacobian dR/dx from one evaluation of the chart's derivative (clamped_jacobian.h); false
+  /// where that is not available (near a degenerate form of the chart, or no chart, or a problem without it): the
+  /// caller differences.
+  virtual bool residualJacobian(const VecN<N>&, double, VecN<N>*, MatN<N>*) const { return false; }
+  /// dR/dt at fixed x (the predictor's right-hand side), @p R = R(x; t); false: the caller differences in t.
+  virtual bool pathDerivative(const VecN<N>&, double, const VecN<N>&, VecN<N>*) const { return false; }
   /// Rounding floor of |R|_inf near x (the convergence tolerance).
   virtual double floor(const VecN<N>& x, double t) const = 0;
   /// The base wrench of x.
@@ -96,6 +121,27 @@ struct WrenchProblem : PathProblem<3> {
     const Vec3 r = clampedPose(*chart, L).position;
     *R = (m0 - r.cross(F) - M) * (L / A);
     return R->allFinite();
+  }
+  bool residualJacobian(const VecN<3>& x, double t, VecN<3>* R, MatN<3>* J) const override {
+    if (!exact) return false;
+    ++evals;
+    const double A = rod.stiffness.A, L = rod.length;
+    Vec3 F, M;
+    load(t, &F, &M);
+    const Vec3 m0 = x * (A / L);
+    Pose tip;
+    Eigen::Matrix<double, 6, 6> D;
+    if (!detail::chartDerivative(rod, F, m0, false, L, &tip, &D, nullptr, detail::kNewtonRegular)) return false;
+    *R = (m0 - tip.position.cross(F) - M) * (L / A);
+    // m(L) = m(0) - r(L) x F: dR/dx = I + [F]x dr(L)/dm(0) (the scales L/A and A/L cancel).
+    *J = Eigen::Matrix3d::Identity() + hat(F) * D.block<3, 3>(0, 3);
+    return R->allFinite() && J->allFinite();
+  }
+  bool pathDerivative(const VecN<3>&, double, const VecN<3>&, VecN<3>* Rt) const override {
+    // Along a path of the moment alone R is linear in t: dR/dt = -(M1 - M0) L/A.
+    if (F1 != F0) return false;
+    *Rt = -(M1 - M0) * (rod.length / rod.stiffness.A);
+    return true;
   }
   double floor(const VecN<3>& x, double t) const override {
     const double A = rod.stiffness.A, L = rod.length;
@@ -140,6 +186,36 @@ struct PoseProblem : PathProblem<6> {
     R->tail<3>() = rotationVector(qt.conjugate() * P.orientation);
     return R->allFinite();
   }
+  bool residualJacobian(const VecN<6>& x, double t, VecN<6>* R, MatN<6>* J) const override {
+    if (!exact) return false;
+    ++evals;
+    const double A = rod.stiffness.A, L = rod.length;
+    Vec3 n, m0, rt;
+    Quat qt;
+    wrench(x, t, &n, &m0);
+    target(t, &rt, &qt);
+    Pose tip;
+    Eigen::Matrix<double, 6, 6> D;
+    if (!detail::chartDerivative(rod, n, m0, true, L, &tip, &D, nullptr, detail::kNewtonRegular)) return false;
+    R->head<3>() = (tip.position - rt) / L;
+    const Vec3 th = rotationVector(qt.conjugate() * tip.orientation);
+    R->tail<3>() = th;
+    // d(r/L) = (1/L) J_r dw; the rotation vector of Q_T^-1 Q(L) moves by J_l^-1(th) Q_T^-1 dphi (left perturbation);
+    // dw = diag(A/L^2, A/L) dx.
+    D.leftCols<3>() *= A / (L * L);
+    D.rightCols<3>() *= A / L;
+    J->topRows<3>() = D.topRows<3>() / L;
+    J->bottomRows<3>() = leftJacobianInverse(th) * qt.conjugate().toRotationMatrix() * D.bottomRows<3>();
+    return R->allFinite() && J->allFinite();
+  }
+  bool pathDerivative(const VecN<6>&, double t, const VecN<6>& R, VecN<6>* Rt) const override {
+    // r_T(f) linear, Q_T(f) = q0 exp(f Omega) (slerp), so dR/df = (-(r1 - r0)/L, -J_l^-1(th) Omega).
+    const double dfdt = sqrt_start < 0.0 ? 1.0 : 2.0 * (sqrt_start + t * (1.0 - sqrt_start)) * (1.0 - sqrt_start);
+    const Vec3 Omega = rotationVector(q0.conjugate() * q1);
+    Rt->head<3>() = -(r1 - r0) / rod.length * dfdt;
+    Rt->tail<3>() = -(leftJacobianInverse(Vec3(R.tail<3>())) * Omega) * dfdt;
+    return Rt->allFinite();
+  }
   double floor(const VecN<6>& x, double) const override {
     return 64.0 * kEps * (1.0 + 0.05 * x.lpNorm<Eigen::Infinity>());
   }
@@ -181,9 +257,13 @@ bool solveLinear(const MatN<N>& J, const VecN<N>& b, VecN<N>* d, bool* singular 
   return d->allFinite();
 }
 
-/// Forward-difference Jacobian of R at x (R0 = R(x; t)).
+/// The Jacobian of R at x (R0 = R(x; t)): exact, from the chart's derivative (residualJacobian), or by forward
+/// differences where that is not available (near a degenerate form of the chart). The name is the search's entry point
+/// (it keeps calling it) from before the chart had a derivative.
 template <int N>
 bool fdJacobian(const PathProblem<N>& P, const VecN<N>& x, double t, const VecN<N>& R0, MatN<N>* J) {
+  VecN<N> R;
+  if (P.residualJacobian(x, t, &R, J)) return true;
   ClampedRod ch;
   for (int j = 0; j < N; ++j) {
     VecN<N> xp = x;
@@ -203,24 +283,47 @@ struct Point {
   MatN<N> J = MatN<N>::Identity();
   ClampedRod chart;
   int iterations = 0;
+  bool exact = false;  ///< J is the exact Jacobian at x (the chart's derivative), not a Broyden or difference one
 };
 
-/// Newton at fixed t from p->x with p->J as the first Jacobian, Broyden updates, a fresh forward-difference
-/// Jacobian when Broyden stops decreasing |R|, backtracking when even that fails. `monotone`: fail as soon as a full
-/// step does not decrease |R| (continuation: out of the corrector's basin). Converged: |R|_inf <= floor.
+/// Newton at fixed t from p->x: the first Jacobian is the exact one at p->x (the chart's derivative, residualJacobian;
+/// where it is not available, near a degenerate form of the chart, the given p->J, or forward differences with
+/// fresh_start), then Broyden updates with the residuals of the trial points, refreshed by fdJacobian (exact where
+/// available) when Broyden stops decreasing |R|, with backtracking when even that fails. (An exact Jacobian at every
+/// iterate costs more than it saves: one dual evaluation of the chart is ~3.6 residuals for 3 unknowns, ~6 for 6:
+/// measured with callgrind on warm solves, 164k instructions against 259k.)
+/// `monotone`: fail as soon as a full step does not decrease |R| (continuation: out of the corrector's basin).
+/// Converged: |R|_inf <= floor; then p->chart is the chart of p->x and p->J its Jacobian.
 template <int N>
 bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool monotone, bool fresh_start,
             double loose = 0.0) {
   auto tol = [&](const VecN<N>& x) { return std::max(P.floor(x, t), loose); };
-  if (!P.residual(p->x, t, &p->R, &p->chart)) return false;
-  bool fresh = false;
-  if (fresh_start) {
-    if (!fdJacobian(P, p->x, t, p->R, &p->J)) return false;
-    fresh = true;
+  // The chart of p->x (the dual evaluations give R and J, not the double chart the caller keeps).
+  bool chart_current = false;
+  auto done = [&](bool ok) {
+    if (ok && !chart_current) {
+      VecN<N> R;
+      if (!P.residual(p->x, t, &R, &p->chart)) return false;
+    }
+    return ok;
+  };
+  // Not where the point's previous chart (a continuation's last point) sat at a degenerate form: the dual evaluation
+  // would only find that out at its own cost.
+  const bool exact = !(p->chart.ok && detail::chartRegularity(p->chart) < detail::kNewtonRegular) &&
+                     P.residualJacobian(p->x, t, &p->R, &p->J);
+  p->exact = exact;
+  bool fresh = exact;
+  if (!exact) {
+    if (!P.residual(p->x, t, &p->R, &p->chart)) return false;
+    chart_current = true;
+    if (fresh_start) {
+      if (!fdJacobian(P, p->x, t, p->R, &p->J)) return false;
+      fresh = true;
+    }
   }
   double rn = p->R.template lpNorm<Eigen::Infinity>();
   for (int it = 0; it < max_it; ++it) {
-    if (rn <= tol(p->x)) return true;
+    if (rn <= tol(p->x)) return done(true);
     VecN<N> d;
     if (!solveLinear<N>(p->J, p->R, &d, nullptr, P.symmetric)) {
       if (fresh) return false;
@@ -234,7 +337,7 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
     // At the rounding floor: the Newton step is below the unknowns' own rounding and |R| is small (the floor
     // estimate can be low by a modest factor where the closed form is ill-conditioned, e.g. near k = 1).
     if (dn <= 8.0 * kEps * (1.0 + p->x.template lpNorm<Eigen::Infinity>()) && rn <= 1e3 * P.floor(p->x, t))
-      return true;
+      return done(true);
     if (!(dn <= cap)) d *= cap / dn;
     double alpha = 1.0;
     bool accepted = false;
@@ -248,9 +351,11 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
         // Broyden's rank-one update with the step actually taken.
         const VecN<N> s = q.x - p->x;
         p->J += ((q.R - p->R) - p->J * s) * s.transpose() / s.squaredNorm();
+        p->exact = false;
         p->x = q.x;
         p->R = q.R;
         p->chart = q.chart;
+        chart_current = true;
         rn = qn;
         fresh = false;
         accepted = true;
@@ -259,13 +364,13 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
       }
     }
     if (!accepted) {
-      if (fresh) return rn <= std::max(loose, 100.0 * P.floor(p->x, t));  // no decrease left: at the rounding floor
+      if (fresh) return done(rn <= std::max(loose, 100.0 * P.floor(p->x, t)));  // no decrease left: at the floor
       if (monotone && it > 0) return false;
       if (!fdJacobian(P, p->x, t, p->R, &p->J)) return false;
       fresh = true;
     }
   }
-  return rn <= tol(p->x);
+  return done(rn <= tol(p->x));
 }
 
 /// Result of a continuation.
@@ -296,12 +401,17 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     // Tangent predictor: dx/dt = -J^-1 dR/dt.
     VecN<N> v = VecN<N>::Zero();
     {
-      const double dt = 1e-7;
-      VecN<N> Rt;
-      ClampedRod ch;
-      if (P.residual(cur.x, std::min(1.0, t + dt), &Rt, &ch)) {
-        if (solveLinear<N>(cur.J, VecN<N>((Rt - cur.R) / (std::min(1.0, t + dt) - t)), &v, nullptr, P.symmetric)) v = -v;
+      VecN<N> Rdot;
+      // Exact where the Jacobian is (the difference in t otherwise, as before the chart had a derivative).
+      bool have = cur.exact && P.pathDerivative(cur.x, t, cur.R, &Rdot);
+      if (!have) {
+        const double dt = 1e-7;
+        VecN<N> Rt;
+        ClampedRod ch;
+        have = P.residual(cur.x, std::min(1.0, t + dt), &Rt, &ch);
+        if (have) Rdot = (Rt - cur.R) / (std::min(1.0, t + dt) - t);
       }
+      if (have && solveLinear<N>(cur.J, Rdot, &v, nullptr, P.symmetric)) v = -v;
       if (!v.allFinite()) v.setZero();
     }
     // Step length: at most a bounded predicted move of the unknowns (a sharp turn of the path gets small steps).
@@ -405,6 +515,7 @@ ClampedEquilibrium makeEquilibrium(const PathProblem<N>& P, const Point<N>& p, d
   e.jacobian.setZero();
   e.jacobian.template topLeftCorner<N, N>() = p.J;
   e.has_jacobian = true;
+  e.jacobian_exact = p.exact;
   e.jacobian_size = N;
   (void)P;
   return e;
@@ -504,6 +615,7 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
   ClampedSolution sol;
   WrenchProblem P;
   P.rod = rod;
+  P.exact = opt.exact_jacobian;
   P.F0 = F0;
   P.M0 = M0;
   P.F1 = F;
@@ -628,6 +740,7 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   const double L = rod.length, A = rod.stiffness.A, C = rod.stiffness.C;
   PoseProblem P;
   P.rod = rod;
+  P.exact = opt.exact_jacobian;
   P.r0 = from.position;
   P.q0 = from.orientation.normalized();
   P.r1 = tip.position;
@@ -735,15 +848,21 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
   start.chart = previous.rod;
   const bool has_j = previous.has_jacobian && previous.jacobian_size == 3;
   start.J = has_j ? MatN<3>(previous.jacobian.topLeftCorner<3, 3>()) : MatN<3>::Identity();
+  start.exact = has_j && previous.jacobian_exact && opt.exact_jacobian;
   const Vec3 F0 = previous.base_force, M0 = previous.tip_moment;
   // R at the start (the previous residual, ~0).
   WrenchProblem P;
   P.rod = rod;
+  P.exact = opt.exact_jacobian;
   P.F0 = P.F1 = F0;
   P.M0 = P.M1 = M0;
   // At t = 0 the path's load is the previous equilibrium's own: R = 0 exactly (its tip_moment is m0 - r(L) x n).
   start.R.setZero();
-  if (!has_j) fdJacobian<3>(P, start.x, 0.0, start.R, &start.J);
+  if (!has_j) {
+    VecN<3> R;
+    start.exact = P.residualJacobian(start.x, 0.0, &R, &start.J);
+    if (!start.exact) fdJacobian<3>(P, start.x, 0.0, start.R, &start.J);
+  }
   return runWrench(rod, start, F0, M0, F, M, opt, false);
 }
 
@@ -796,14 +915,19 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
   start.x << previous.base_force * (L * L / A), previous.base_moment * (L / A);
   PoseProblem P;
   P.rod = rod;
+  P.exact = opt.exact_jacobian;
   P.r0 = P.r1 = previous.tip_pose.position;
   P.q0 = P.q1 = previous.tip_pose.orientation;
   start.chart = previous.rod;
   start.R.setZero();  // the previous tip pose is its chart's own
-  if (previous.has_jacobian && previous.jacobian_size == 6)
+  if (previous.has_jacobian && previous.jacobian_size == 6) {
     start.J = previous.jacobian;
-  else
-    fdJacobian<6>(P, start.x, 0.0, start.R, &start.J);
+    start.exact = previous.jacobian_exact && opt.exact_jacobian;
+  } else {
+    VecN<6> R;
+    start.exact = P.residualJacobian(start.x, 0.0, &R, &start.J);
+    if (!start.exact) fdJacobian<6>(P, start.x, 0.0, start.R, &start.J);
+  }
   return runPose(rod, &start, previous.tip_pose, tip, opt);
 }
 
