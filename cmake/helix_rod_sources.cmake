@@ -11,6 +11,7 @@ set(HELIX_ROD_CORE_SOURCES
   src/core/material.cpp
   src/core/util.cpp
   src/core/equilibria/clamped_chart.cpp
+  src/core/equilibria/clamped_jacobian.cpp
   src/core/equilibria/clamped_solve.cpp
   src/core/equilibria/clamped_summary.cpp
   src/core/equilibria/continuation.cpp
@@ -28,6 +29,7 @@ set(HELIX_ROD_CORE_SOURCES
   src/core/stability/elliptic_stability.cpp
   src/core/stability/integrated.cpp
   src/core/stability/jacobi.cpp
+  src/core/stability/chart_scan.cpp
   src/core/stability/stability.cpp
   src/core/follow/answers.cpp
   src/core/follow/report.cpp
