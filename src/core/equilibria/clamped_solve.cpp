@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "helix_rod/equilibria/clamped.h"
+#include "clamped_newton.h"
 
 namespace helix_rod {
 
@@ -102,6 +103,13 @@ struct WrenchProblem : PathProblem<3> {
     Vec3 F, M;
     load(t, &F, &M);
     return 32.0 * kEps * (x.lpNorm<Eigen::Infinity>() + M.norm() * L / A + F.norm() * L * L / A) + 1e-300;
+  }
+  /// An exactly axial load (symmetric): rotate m(0) about x to m(0).y = 0, m(0).z >= 0.
+  void gauge(VecN<3>* x) const override {
+    const double my = (*x)[1], mz = (*x)[2];
+    if (my == 0.0 && mz >= 0.0) return;
+    (*x)[1] = 0.0;
+    (*x)[2] = std::hypot(my, mz);
   }
 };
 
@@ -806,5 +814,86 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
     fdJacobian<6>(P, start.x, 0.0, start.R, &start.J);
   return runPose(rod, &start, previous.tip_pose, tip, opt);
 }
+
+// ------------------------------------------------------------------------------------------------------------
+// Newton at a fixed target for the search (clamped_newton.h)
+// ------------------------------------------------------------------------------------------------------------
+
+namespace clamped_internal {
+namespace {
+
+PoseProblem fixedPose(const Rod& rod, const Pose& tip, bool symmetric) {
+  PoseProblem P;
+  P.rod = rod;
+  P.r0 = P.r1 = tip.position;
+  P.q0 = P.q1 = tip.orientation.normalized();
+  P.symmetric = symmetric;
+  return P;
+}
+
+WrenchProblem fixedWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric) {
+  WrenchProblem P;
+  P.rod = rod;
+  P.F0 = P.F1 = F;
+  P.M0 = P.M1 = M;
+  P.symmetric = symmetric;
+  return P;
+}
+
+template <int N>
+bool newtonAt(const PathProblem<N>& P, VecN<N>* x, int max_it) {
+  Point<N> p;
+  p.x = *x;
+  if (P.symmetric) P.gauge(&p.x);
+  const bool ok = newton(P, 1.0, &p, max_it, false, true);
+  if (ok) *x = p.x;
+  return ok;
+}
+
+template <int N, class Residual>
+ClampedEquilibrium equilibriumAt(const PathProblem<N>& P, const VecN<N>& x, Residual residual) {
+  Point<N> p;
+  p.x = x;
+  if (!P.residual(p.x, 1.0, &p.R, &p.chart)) return ClampedEquilibrium();
+  if (!fdJacobian(P, p.x, 1.0, p.R, &p.J)) p.J.setIdentity();
+  ClampedEquilibrium e = makeEquilibrium<N>(P, p, residual(p.chart), 0);
+  e.message = "found by the search";
+  return e;
+}
+
+}  // namespace
+
+bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int max_it, long* evals) {
+  const PoseProblem P = fixedPose(rod, tip, symmetric);
+  const bool ok = newtonAt<6>(P, x, max_it);
+  *evals += P.evals;
+  return ok;
+}
+
+bool newtonWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, Vec3* x, int max_it, long* evals) {
+  const WrenchProblem P = fixedWrench(rod, F, M, symmetric);
+  VecN<3> y = *x;
+  const bool ok = newtonAt<3>(P, &y, max_it);
+  if (ok) *x = y;
+  *evals += P.evals;
+  return ok;
+}
+
+ClampedEquilibrium poseEquilibrium(const Rod& rod, const Pose& tip, bool symmetric, const Vec6& x, long* evals) {
+  const PoseProblem P = fixedPose(rod, tip, symmetric);
+  ClampedEquilibrium e = equilibriumAt<6>(P, x, [&](const ClampedRod& c) { return poseResidual(c, tip); });
+  *evals += P.evals;
+  return e;
+}
+
+ClampedEquilibrium wrenchEquilibrium(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, const Vec3& x,
+                                     long* evals) {
+  const WrenchProblem P = fixedWrench(rod, F, M, symmetric);
+  ClampedEquilibrium e = equilibriumAt<3>(P, VecN<3>(x), [&](const ClampedRod& c) { return wrenchResidual(c, F, M); });
+  *evals += P.evals;
+  return e;
+}
+
+}  // namespace clamped_internal
 
 }  // namespace helix_rod

@@ -1,0 +1,32 @@
+// Internal to the core (not installed): Newton on the closed-form chart at one fixed target, the solver of
+// clamped_solve.cpp (newton(): Broyden updates, forward-difference restarts), for the search of clamped_search.cpp.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "helix_rod/equilibria/clamped.h"
+
+namespace helix_rod {
+namespace clamped_internal {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+/**
+ * CLAMPED_POSE at tip pose @p tip from the scaled unknowns *x = (n L^2/A, m(0) L/A), at most @p max_it iterations;
+ * true when converged (to the rounding floor), *x the solution. @p symmetric: the target is invariant under
+ * rotations about x (minimum-norm steps, gauge m(0).y = 0, m(0).z >= 0). Adds its chart evaluations to *evals.
+ */
+bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int max_it, long* evals);
+
+/// CLAMPED_WRENCH under the dead load (F, M) from *x = m(0) L/A (n = F); as newtonPose.
+bool newtonWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, Vec3* x, int max_it, long* evals);
+
+/// The equilibrium of a converged x of newtonPose: chart, residual and a fresh forward-difference Jacobian.
+ClampedEquilibrium poseEquilibrium(const Rod& rod, const Pose& tip, bool symmetric, const Vec6& x, long* evals);
+
+/// The equilibrium of a converged x of newtonWrench.
+ClampedEquilibrium wrenchEquilibrium(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, const Vec3& x,
+                                     long* evals);
+
+}  // namespace clamped_internal
+}  // namespace helix_rod

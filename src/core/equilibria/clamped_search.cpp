@@ -1,0 +1,611 @@
+// The search for every equilibrium of a clamped rod at one target over an atlas of the chart (clamped_search.h).
+#include "helix_rod/equilibria/clamped_search.h"
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "clamped_newton.h"
+#include "helix_rod/geometry/kd_tree.h"
+#include "helix_rod/stability/clamped_stability.h"
+
+namespace helix_rod {
+
+namespace {
+
+using clamped_internal::Vec6;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+// The lattices of the flood fills (slice n.z = 0, n.y >= 0; scaled units A = L = 1): held tip, coarse; dead load,
+// fine (its stable set is small).
+constexpr double kHeldForceStep = 16.0, kHeldMomentStep = 4.0;
+constexpr double kDeadForceStep = 8.0, kDeadMomentStep = 2.0;
+// Samples of the atlas.
+constexpr std::size_t kHeldSamples = 100000;
+constexpr std::size_t kDeadSamples = 30000;
+// Dead-load key: n is divided by this (a force step of 2 A/L^2 weighs like a moment step of 1 A/L).
+constexpr double kDeadForceScale = 2.0;
+// Two starts (or a start and a solution) closer than this (force / 8 and moment, scaled) share a basin.
+constexpr double kBasinRadius = 0.75;
+constexpr double kWrenchBasinRadius = 0.3;
+
+double seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Rotation vector of a unit quaternion (shortest) [rad].
+Vec3 rotationVector(const Quat& q0) {
+  Quat q = q0;
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+  const double s = q.vec().norm();
+  if (s == 0.0) return Vec3::Zero();
+  return (2.0 * std::atan2(s, q.w()) / s) * q.vec();
+}
+
+/// (y, z) of v turned by angle a about x.
+inline void turn(double a, double* y, double* z) {
+  const double c = std::cos(a), s = std::sin(a), y0 = *y, z0 = *z;
+  *y = c * y0 - s * z0;
+  *z = s * y0 + c * z0;
+}
+
+/// The scaled base wrench x turned by a about x.
+Vec6 turned(const Vec6& x, double a) {
+  Vec6 y = x;
+  turn(a, &y[1], &y[2]);
+  turn(a, &y[4], &y[5]);
+  return y;
+}
+
+/// A scaled base wrench as floats (atlas storage).
+std::array<float, 6> toFloat(const Vec6& x) {
+  std::array<float, 6> f;
+  for (int i = 0; i < 6; ++i) f[static_cast<std::size_t>(i)] = static_cast<float>(x[i]);
+  return f;
+}
+
+Vec6 fromFloat(const std::array<float, 6>& f) {
+  Vec6 x;
+  for (int i = 0; i < 6; ++i) x[i] = f[static_cast<std::size_t>(i)];
+  return x;
+}
+
+/// Distance of two scaled base wrenches for "the same basin": force / 8 and moment.
+double basinDistance(const Vec6& a, const Vec6& b) {
+  Vec6 d = a - b;
+  d.head<3>() *= 0.125;
+  return d.norm();
+}
+
+// --- Keys --------------------------------------------------------------------------------------------------
+
+/// Tip quaternion with w >= 0.
+Quat canonical(const Quat& q0) {
+  Quat q = q0.normalized();
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+  return q;
+}
+
+/// Gauge angle of a held-tip key: gauge 0 turns r_yz onto +y, gauge 1 turns q_yz onto +y.
+double poseGauge(const Vec3& r, const Quat& q, int gauge) {
+  return gauge == 0 ? std::atan2(r.z(), r.y()) : std::atan2(q.z(), q.y());
+}
+
+/// Held-tip key (r/L, q) turned by -a about x; q as given (sign included).
+KdTree<7>::Point poseKey(const Vec3& r, const Quat& q, double a) {
+  double ry = r.y(), rz = r.z(), qy = q.y(), qz = q.z();
+  turn(-a, &ry, &rz);
+  turn(-a, &qy, &qz);
+  return {{static_cast<float>(r.x()), static_cast<float>(ry), static_cast<float>(rz), static_cast<float>(q.w()),
+           static_cast<float>(q.x()), static_cast<float>(qy), static_cast<float>(qz)}};
+}
+
+/// Gauge angle of a dead-load key: gauge 0 turns n_yz onto +y, gauge 1 turns m(L)_yz onto +y.
+double loadGauge(const Vec3& n, const Vec3& mL, int gauge) {
+  return gauge == 0 ? std::atan2(n.z(), n.y()) : std::atan2(mL.z(), mL.y());
+}
+
+/// Dead-load key (n / kDeadForceScale, m(L)) turned by -a about x (scaled).
+KdTree<6>::Point loadKey(const Vec3& n, const Vec3& mL, double a) {
+  double ny = n.y(), nz = n.z(), my = mL.y(), mz = mL.z();
+  turn(-a, &ny, &nz);
+  turn(-a, &my, &mz);
+  const double s = 1.0 / kDeadForceScale;
+  return {{static_cast<float>(n.x() * s), static_cast<float>(ny * s), static_cast<float>(nz * s),
+           static_cast<float>(mL.x()), static_cast<float>(my), static_cast<float>(mz)}};
+}
+
+// --- The atlas ---------------------------------------------------------------------------------------------
+
+struct Sample {
+  std::array<float, 6> x;      // scaled base wrench, slice gauge
+  bool stable_cell = false;    // drawn from a filled (stable) cell
+  std::array<float, 3> t{};    // tip tangent d3(L), slice gauge (filled with the keys)
+};
+
+struct Atlas {
+  ClampedAtlasInfo info;
+  std::vector<Sample> held, dead;
+  KdTree<7> held_tree[2];
+  KdTree<6> dead_tree[2];
+  std::vector<float> held_angle[2], dead_angle[2];  // per sample, the gauge angle of its key
+};
+
+/// Lattice node: n = (i0 hn, (i1 + o) hn, 0), m = ((i2 + o) hm, ...), with o = 1/2 (no node is straight or on n.y =
+/// 0) or 0.
+struct Node {
+  std::array<int, 5> i;
+  bool operator==(const Node& o) const { return i == o.i; }
+};
+struct NodeHash {
+  std::size_t operator()(const Node& n) const {
+    std::size_t h = 0;
+    for (int v : n.i) h = h * 1000003u + static_cast<std::size_t>(v + 4096);
+    return h;
+  }
+};
+
+struct Lattice {
+  double force, moment;  // steps
+  double offset;         // o (in steps)
+};
+
+Vec6 nodeWrench(const Node& n, const Lattice& lat) {
+  Vec6 x;
+  const double o = lat.offset;
+  x << n.i[0] * lat.force, (n.i[1] + o) * lat.force, 0.0, (n.i[2] + o) * lat.moment, (n.i[3] + o) * lat.moment,
+      (n.i[4] + o) * lat.moment;
+  return x;
+}
+
+/// The node of @p lat nearest to x (slice gauge).
+Node nearestNode(const Vec6& x, const Lattice& lat) {
+  Node n;
+  n.i[0] = static_cast<int>(std::lround(x[0] / lat.force));
+  n.i[1] = std::max(0, static_cast<int>(std::lround(x[1] / lat.force - lat.offset)));
+  for (int k = 0; k < 3; ++k) n.i[2 + k] = static_cast<int>(std::lround(x[3 + k] / lat.moment - lat.offset));
+  return n;
+}
+
+bool inBox(const Vec6& x) {
+  return x.head<3>().norm() <= kSearchForceBox && x.tail<3>().norm() <= kSearchMomentBox;
+}
+
+/// The verdict of the chart at x on the unit rod (stability.h, horizon 1: no margin beyond L is needed).
+bool stableAt(const Rod& unit, const Vec6& x, StabilityBoundary boundary, long* evals) {
+  if (!inBox(x)) return false;
+  const ClampedRod c = clampedRod(unit, x.head<3>(), x.tail<3>());
+  ++*evals;
+  if (!c.ok) return false;
+  StabilityOptions o;
+  o.horizon = 1.0;
+  return clampedStability(unit, clampedEquilibrium(c), boundary, o).stability == Stability::STABLE;
+}
+
+/// The image volume in pose space of a unit cell at x, in the quotient by the rotation about x: |det J(L)| (forward
+/// differences of the chart) times the slice's normal component of the orbit direction (n.y) over the orbit's speed
+/// in pose space (e_x x r, Q^T e_x - e_x). 0 where the chart fails.
+double cellVolume(const Rod& unit, const Vec6& x, long* evals) {
+  const ClampedRod c0 = clampedRod(unit, x.head<3>(), x.tail<3>());
+  ++*evals;
+  if (!c0.ok) return 0.0;
+  const Pose p0 = clampedPose(c0, 1.0);
+  Mat6 J;
+  for (int j = 0; j < 6; ++j) {
+    Vec6 y = x;
+    const double h = 1e-6 * std::max(1.0, std::fabs(x[j]));
+    y[j] += h;
+    const ClampedRod c = clampedRod(unit, y.head<3>(), y.tail<3>());
+    ++*evals;
+    if (!c.ok) return 0.0;
+    const Pose p = clampedPose(c, 1.0);
+    J.block<3, 1>(0, j) = (p.position - p0.position) / h;
+    J.block<3, 1>(3, j) = rotationVector(p0.orientation.conjugate() * p.orientation) / h;
+  }
+  Vec6 orbit;
+  orbit << Vec3::UnitX().cross(p0.position),
+      p0.orientation.toRotationMatrix().transpose() * Vec3::UnitX() - Vec3::UnitX();
+  const double speed = orbit.norm(), v = std::fabs(J.determinant()) * std::fabs(x[1]);
+  return speed > 1e-9 && std::isfinite(v) ? v / speed : 0.0;
+}
+
+/// A flood fill of the stable nodes of a lattice from seeds: the stable nodes (core) and every node looked at.
+struct Flood {
+  std::vector<Node> core;
+  std::unordered_map<Node, bool, NodeHash> seen;  // node -> stable
+};
+
+Flood floodFill(const Rod& unit, const Lattice& lat, StabilityBoundary boundary, const std::vector<Node>& seeds,
+                long* evals) {
+  Flood f;
+  std::deque<Node> queue;
+  for (const Node& s : seeds) {
+    if (f.seen.count(s)) continue;
+    const bool st = stableAt(unit, nodeWrench(s, lat), boundary, evals);
+    f.seen.emplace(s, st);
+    if (st) queue.push_back(s);
+  }
+  while (!queue.empty()) {
+    const Node n = queue.front();
+    queue.pop_front();
+    f.core.push_back(n);
+    for (int k = 0; k < 5; ++k)
+      for (int step : {-1, 1}) {
+        Node m = n;
+        m.i[static_cast<std::size_t>(k)] += step;
+        if (m.i[1] < 0 || f.seen.count(m)) continue;
+        const bool st = stableAt(unit, nodeWrench(m, lat), boundary, evals);
+        f.seen.emplace(m, st);
+        if (st) queue.push_back(m);
+      }
+  }
+  return f;
+}
+
+/// The nodes around the unloaded rod (flood seeds).
+std::vector<Node> seedsNearZero() {
+  std::vector<Node> seeds;
+  for (int a = 0; a <= 1; ++a)
+    for (int b = -1; b <= 0; ++b)
+      for (int c = -1; c <= 0; ++c)
+        for (int e = -1; e <= 0; ++e) seeds.push_back(Node{{a, 0, b, c, e}});
+  return seeds;
+}
+
+/// A point drawn uniformly in the cell of node n.
+Vec6 drawInCell(const Node& n, const Lattice& lat, std::mt19937* rng) {
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  Vec6 x = nodeWrench(n, lat);
+  x[0] += lat.force * u(*rng);
+  x[1] = std::fabs(x[1] + lat.force * u(*rng));
+  for (int j = 3; j < 6; ++j) x[j] += lat.moment * u(*rng);
+  return x;
+}
+
+std::shared_ptr<Atlas> buildAtlas(double ratio) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto atlas = std::make_shared<Atlas>();
+  const Rod unit{Stiffness{1.0, ratio}, 1.0};
+  long evals = 0;
+  std::mt19937 rng(20240615u);
+  const Lattice held_lat{kHeldForceStep, kHeldMomentStep, 0.5}, dead_lat{kDeadForceStep, kDeadMomentStep, 0.0};
+  // Held tip: the stable nodes, then the cells to sample, the stable ones and every node looked at beside them.
+  const Flood held = floodFill(unit, held_lat, StabilityBoundary::BOTH_CLAMPED, seedsNearZero(), &evals);
+  std::vector<Node> cells;
+  std::vector<char> cell_stable;
+  for (const auto& kv : held.seen)
+    if (inBox(nodeWrench(kv.first, held_lat))) {
+      cells.push_back(kv.first);
+      cell_stable.push_back(kv.second);
+    }
+  if (!held.core.empty()) {
+    // Half uniform over the stable cells, half over all cells by image volume (capped at its 99th percentile).
+    std::vector<double> w(cells.size());
+    for (std::size_t i = 0; i < cells.size(); ++i) w[i] = cellVolume(unit, nodeWrench(cells[i], held_lat), &evals);
+    std::vector<double> sorted = w;
+    std::sort(sorted.begin(), sorted.end());
+    const double cap = sorted[static_cast<std::size_t>(0.99 * double(sorted.size() - 1))];
+    double total = 0.0;
+    for (double& v : w) total += (v = std::min(v, cap));
+    if (!(total > 0.0)) std::fill(w.begin(), w.end(), 1.0);
+    std::discrete_distribution<std::size_t> by_volume(w.begin(), w.end());
+    std::uniform_int_distribution<std::size_t> any_core(0, held.core.size() - 1);
+    atlas->held.reserve(kHeldSamples + held.core.size());
+    for (const Node& n : held.core) atlas->held.push_back(Sample{toFloat(nodeWrench(n, held_lat)), true});
+    for (std::size_t k = 0; k < kHeldSamples; ++k) {
+      if (k % 2 == 0) {
+        atlas->held.push_back(Sample{toFloat(drawInCell(held.core[any_core(rng)], held_lat, &rng)), true});
+      } else {
+        const std::size_t c = by_volume(rng);
+        atlas->held.push_back(Sample{toFloat(drawInCell(cells[c], held_lat, &rng)), cell_stable[c] != 0});
+      }
+    }
+  }
+  // Dead load: its own flood on the fine lattice, seeded at small forces with the straight rod's base moment
+  // x X n (no tip moment), and at the fine nodes of the held stable cells (a cantilever stable under its dead load
+  // is stable held at its tip).
+  std::vector<Node> dead_seeds;
+  for (int nx = -1; nx <= 2; ++nx)
+    for (int ny = 0; ny <= 1; ++ny) dead_seeds.push_back(Node{{nx, ny, 0, 0, ny}});
+  for (const Node& n : held.core) dead_seeds.push_back(nearestNode(nodeWrench(n, held_lat), dead_lat));
+  const Flood dead = floodFill(unit, dead_lat, StabilityBoundary::CANTILEVER, dead_seeds, &evals);
+  if (!dead.core.empty()) {
+    std::vector<Node> dcells;
+    std::vector<char> dstable;
+    for (const auto& kv : dead.seen)
+      if (inBox(nodeWrench(kv.first, dead_lat))) {
+        dcells.push_back(kv.first);
+        dstable.push_back(kv.second);
+      }
+    std::uniform_int_distribution<std::size_t> any_core(0, dead.core.size() - 1), any_cell(0, dcells.size() - 1);
+    atlas->dead.reserve(kDeadSamples + dead.core.size());
+    for (const Node& n : dead.core) atlas->dead.push_back(Sample{toFloat(nodeWrench(n, dead_lat)), true});
+    for (std::size_t k = 0; k < kDeadSamples; ++k) {
+      if (k % 4 != 3) {
+        atlas->dead.push_back(Sample{toFloat(drawInCell(dead.core[any_core(rng)], dead_lat, &rng)), true});
+      } else {
+        const std::size_t c = any_cell(rng);
+        atlas->dead.push_back(Sample{toFloat(drawInCell(dcells[c], dead_lat, &rng)), dstable[c] != 0});
+      }
+    }
+  }
+  // The dead-load keys also cover every held sample (a cantilever stable under its dead load is stable held).
+  atlas->dead.insert(atlas->dead.end(), atlas->held.begin(), atlas->held.end());
+  // Keys.
+  for (int set = 0; set < 2; ++set) {
+    std::vector<Sample>& samples = set == 0 ? atlas->held : atlas->dead;
+    std::vector<Sample> kept;
+    kept.reserve(samples.size());
+    std::vector<std::array<double, 7>> data;  // r (3), q (4) | n (3), m(L) (3)
+    data.reserve(samples.size());
+    for (const Sample& s : samples) {
+      const Vec6 x = fromFloat(s.x);
+      const ClampedRod c = clampedRod(unit, x.head<3>(), x.tail<3>());
+      ++evals;
+      if (!c.ok) continue;
+      const Pose P = clampedPose(c, 1.0);
+      if (!P.position.allFinite() || !P.orientation.coeffs().allFinite()) continue;
+      kept.push_back(s);
+      const Vec3 t = P.orientation * Vec3::UnitX();
+      kept.back().t = {{static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z())}};
+      if (set == 0) {
+        const Quat q = canonical(P.orientation);
+        data.push_back({{P.position.x(), P.position.y(), P.position.z(), q.w(), q.x(), q.y(), q.z()}});
+      } else {
+        const Vec3 mL = x.tail<3>() - P.position.cross(x.head<3>());
+        data.push_back({{x[0], x[1], x[2], mL.x(), mL.y(), mL.z(), 0.0}});
+      }
+    }
+    samples.swap(kept);
+    for (int g = 0; g < 2; ++g) {
+      std::vector<float>& angle = set == 0 ? atlas->held_angle[g] : atlas->dead_angle[g];
+      angle.resize(samples.size());
+      std::vector<std::uint32_t> ids(samples.size());
+      if (set == 0) {
+        std::vector<KdTree<7>::Point> keys(samples.size());
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+          const auto& d = data[i];
+          const Vec3 r(d[0], d[1], d[2]);
+          const Quat q(d[3], d[4], d[5], d[6]);
+          const double a = poseGauge(r, q, g);
+          angle[i] = static_cast<float>(a);
+          keys[i] = poseKey(r, q, a);
+          ids[i] = static_cast<std::uint32_t>(i);
+        }
+        atlas->held_tree[g].build(std::move(keys), std::move(ids));
+      } else {
+        std::vector<KdTree<6>::Point> keys(samples.size());
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+          const auto& d = data[i];
+          const Vec3 n(d[0], d[1], d[2]), mL(d[3], d[4], d[5]);
+          const double a = loadGauge(n, mL, g);
+          angle[i] = static_cast<float>(a);
+          keys[i] = loadKey(n, mL, a);
+          ids[i] = static_cast<std::uint32_t>(i);
+        }
+        atlas->dead_tree[g].build(std::move(keys), std::move(ids));
+      }
+    }
+  }
+  ClampedAtlasInfo& info = atlas->info;
+  info.torsion_ratio = ratio;
+  info.lattice_nodes = held.seen.size() + dead.seen.size();
+  info.held_nodes = held.core.size();
+  info.dead_nodes = dead.core.size();
+  info.held_samples = atlas->held.size();
+  info.dead_samples = atlas->dead.size();
+  info.bytes = sizeof(Atlas) + (atlas->held.capacity() + atlas->dead.capacity()) * sizeof(Sample);
+  for (int g = 0; g < 2; ++g)
+    info.bytes += atlas->held_tree[g].bytes() + atlas->dead_tree[g].bytes() +
+                  (atlas->held_angle[g].capacity() + atlas->dead_angle[g].capacity()) * sizeof(float);
+  info.evaluations = evals;
+  info.build_seconds = seconds(t0);
+  return atlas;
+}
+
+/**
+ * A start for the dead load (F, M) (scaled, A = L = 1) from a guessed tip tangent t, consistent with the first
+ * integrals of the rod: m.n (m(0).F = M.F), m.d3 (m(0).x = M.t) and the Hamiltonian m.K^-1 m/2 + n.d3 (|m(0)|^2 =
+ * |M|^2 + 2 (F.t - F.x)): m(0) = a x + b F + c (x X F), of the two signs of c the one nearer @p near. Where they do
+ * not determine it (F along x) or have no real solution, @p near itself.
+ */
+Vec3 consistentStart(const Vec3& F, const Vec3& M, const Vec3& t, const Vec3& near) {
+  const Vec3 x = Vec3::UnitX(), e = x.cross(F);
+  const double e2 = e.squaredNorm(), F2 = F.squaredNorm(), Fx = F.x();
+  if (!(e2 > 1e-12 * (1.0 + F2))) return near;
+  const double mu3 = M.dot(t), muF = M.dot(F);
+  const double a = (mu3 * F2 - muF * Fx) / e2, b = (muF - mu3 * Fx) / e2;
+  const Vec3 base = a * x + b * F;
+  const double c2 = (M.squaredNorm() + 2.0 * (F.dot(t) - Fx) - base.squaredNorm()) / e2;
+  const double c = c2 > 0.0 ? std::sqrt(c2) : 0.0;
+  const Vec3 p = base + c * e, m = base - c * e;
+  return (p - near).norm() <= (m - near).norm() ? p : m;
+}
+
+/// The cache: one atlas per C/A (to 1e-9), built once; callers of a C/A being built wait for it.
+std::shared_ptr<const Atlas> atlasFor(const Rod& rod) {
+  static std::mutex mutex;
+  static std::map<long long, std::shared_future<std::shared_ptr<const Atlas>>> cache;
+  const double ratio = rod.stiffness.C / rod.stiffness.A;
+  const long long key = std::llround(ratio * 1e9);
+  std::shared_future<std::shared_ptr<const Atlas>> f;
+  std::promise<std::shared_ptr<const Atlas>> promise;
+  bool build = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = cache.find(key);
+    if (it == cache.end()) {
+      f = promise.get_future().share();
+      cache.emplace(key, f);
+      build = true;
+    } else {
+      f = it->second;
+    }
+  }
+  if (build) promise.set_value(buildAtlas(ratio));
+  return f.get();
+}
+
+bool validRod(const Rod& rod, std::string* why) {
+  *why = rodError(rod);
+  return why->empty();
+}
+
+}  // namespace
+
+ClampedAtlasInfo clampedAtlasInfo(const Rod& rod) {
+  std::string why;
+  if (!validRod(rod, &why)) return ClampedAtlasInfo();
+  return atlasFor(rod)->info;
+}
+
+bool axisymmetricTarget(const Pose& tip) {
+  const Quat& q = tip.orientation;
+  return tip.position.y() == 0.0 && tip.position.z() == 0.0 && q.y() == 0.0 && q.z() == 0.0;
+}
+
+bool axisymmetricLoad(const Vec3& force, const Vec3& torque) {
+  return force.y() == 0.0 && force.z() == 0.0 && torque.y() == 0.0 && torque.z() == 0.0;
+}
+
+ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const ClampedSearchOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ClampedSearchResult res;
+  if (!validRod(rod, &res.message)) return res;
+  if (!(tip.position.allFinite() && tip.orientation.coeffs().allFinite()) || !(tip.orientation.norm() > 1e-6)) {
+    res.message = "tip pose not finite or not a rotation";
+    return res;
+  }
+  const double L = rod.length;
+  if (tip.position.norm() > L) {
+    res.message = "the tip is farther from the base than the rod's length";
+    return res;
+  }
+  const std::shared_ptr<const Atlas> atlas = atlasFor(rod);
+  const Pose target{tip.position, tip.orientation.normalized()};
+  res.symmetric = axisymmetricTarget(target);
+  // The target's key in the gauge whose vector is the larger for it.
+  const Vec3 r = target.position / L;
+  const Quat q = canonical(target.orientation);
+  const int g = std::hypot(r.y(), r.z()) >= std::hypot(q.y(), q.z()) ? 0 : 1;
+  const double a = poseGauge(r, q, g);
+  std::vector<KdTree<7>::Neighbour> nn, flipped;
+  atlas->held_tree[g].knn(poseKey(r, q, a), opt.neighbours, &nn);
+  if (q.w() < 0.3) {
+    Quat mq = q;
+    mq.coeffs() = -mq.coeffs();
+    atlas->held_tree[g].knn(poseKey(r, mq, a), opt.neighbours, &flipped);
+    nn.insert(nn.end(), flipped.begin(), flipped.end());
+    std::sort(nn.begin(), nn.end());
+    nn.erase(std::unique(nn.begin(), nn.end(), [](const auto& x, const auto& y) { return x.second == y.second; }),
+             nn.end());
+    if (nn.size() > static_cast<std::size_t>(opt.neighbours)) nn.resize(static_cast<std::size_t>(opt.neighbours));
+  }
+  // Samples of filled cells first, then the others, each by distance.
+  std::stable_partition(nn.begin(), nn.end(), [&](const auto& v) { return atlas->held[v.second].stable_cell; });
+  std::vector<Vec6> starts, found;
+  for (const auto& v : nn) {
+    if (res.starts >= opt.max_starts) break;
+    Vec6 x = turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]);
+    bool near = false;
+    for (const Vec6& s : starts) near = near || basinDistance(s, x) < kBasinRadius;
+    for (const Vec6& s : found) near = near || basinDistance(s, x) < kBasinRadius;
+    if (near) continue;
+    starts.push_back(x);
+    ++res.starts;
+    if (!clamped_internal::newtonPose(rod, target, res.symmetric, &x, opt.max_iterations, &res.evaluations))
+      continue;
+    bool dup = false;
+    for (const Vec6& s : found) {
+      const double sc = 1.0 + std::max(s.lpNorm<Eigen::Infinity>(), x.lpNorm<Eigen::Infinity>());
+      dup = dup || (s - x).lpNorm<Eigen::Infinity>() <= 1e-6 * sc;
+    }
+    if (dup) continue;
+    found.push_back(x);
+  }
+  for (const Vec6& x : found) {
+    ClampedEquilibrium e = clamped_internal::poseEquilibrium(rod, target, res.symmetric, x, &res.evaluations);
+    if (e.ok()) res.equilibria.push_back(std::move(e));
+  }
+  res.seconds = seconds(t0);
+  return res;
+}
+
+ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const Vec3& torque,
+                                        const ClampedSearchOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ClampedSearchResult res;
+  if (!validRod(rod, &res.message)) return res;
+  if (!(force.allFinite() && torque.allFinite())) {
+    res.message = "tip load not finite";
+    return res;
+  }
+  const std::shared_ptr<const Atlas> atlas = atlasFor(rod);
+  const double A = rod.stiffness.A, L = rod.length;
+  const Vec3 F = force * (L * L / A), M = torque * (L / A);  // scaled
+  res.symmetric = axisymmetricLoad(force, torque);
+  const int g = std::hypot(F.y(), F.z()) / kDeadForceScale >= std::hypot(M.y(), M.z()) ? 0 : 1;
+  const double a = loadGauge(F, M, g);
+  std::vector<KdTree<6>::Neighbour> nn;
+  atlas->dead_tree[g].knn(loadKey(F, M, a), std::max(1, opt.neighbours / 2), &nn);
+  std::vector<Vec3> starts, found;
+  auto tryStart = [&](Vec3 x) {
+    for (const Vec3& s : starts)
+      if ((s - x).norm() < kWrenchBasinRadius) return;
+    for (const Vec3& s : found)
+      if ((s - x).norm() < kWrenchBasinRadius) return;
+    starts.push_back(x);
+    ++res.starts;
+    if (!clamped_internal::newtonWrench(rod, force, torque, res.symmetric, &x, opt.max_iterations, &res.evaluations))
+      return;
+    for (const Vec3& s : found) {
+      const double sc = 1.0 + std::max(s.lpNorm<Eigen::Infinity>(), x.lpNorm<Eigen::Infinity>());
+      if ((s - x).lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
+    }
+    found.push_back(x);
+  };
+  for (const auto& v : nn) {
+    if (res.starts >= opt.max_starts_wrench) break;
+    const Sample& smp = atlas->dead[v.second];
+    const double turn_by = a - atlas->dead_angle[g][v.second];
+    const Vec6 s6 = turned(fromFloat(smp.x), turn_by);
+    Vec3 t(smp.t[0], smp.t[1], smp.t[2]);
+    turn(turn_by, &t[1], &t[2]);
+    tryStart(consistentStart(F, M, t, s6.tail<3>()));
+  }
+  // A nearly axial load: its solutions lie near circles about x; each one found, turned by quarter turns, starts
+  // the search for the others of its circle.
+  const double lateral = std::hypot(F.y(), F.z()) / (F.norm() + 1e-300) + std::hypot(M.y(), M.z()) / (M.norm() + 1.0);
+  if (lateral < 0.2) {
+    const std::vector<Vec3> first = found;
+    for (const Vec3& x : first)
+      for (int k = 1; k <= 3; ++k) {
+        Vec6 y;
+        y << F, x;
+        tryStart(turned(y, 0.5 * 3.14159265358979323846 * k).tail<3>());
+      }
+  }
+  for (const Vec3& x : found) {
+    ClampedEquilibrium e =
+        clamped_internal::wrenchEquilibrium(rod, force, torque, res.symmetric, x, &res.evaluations);
+    if (e.ok()) res.equilibria.push_back(std::move(e));
+  }
+  res.seconds = seconds(t0);
+  return res;
+}
+
+}  // namespace helix_rod
