@@ -67,3 +67,10 @@ add_executable(stability_table stability_table.cpp)
 target_include_directories(stability_table PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../test/core)
 target_link_libraries(stability_table helix_rod_core)
 target_compile_options(stability_table PRIVATE ${HELIX_ROD_BENCH_OPT})
+
+# Completeness and cost of the search for every equilibrium of a clamped rod (issue 15, docs/clamped.md):
+#   search_coverage --out docs/data
+add_executable(search_coverage search_coverage.cpp)
+target_include_directories(search_coverage PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../test/core)
+target_link_libraries(search_coverage helix_rod_core)
+target_compile_options(search_coverage PRIVATE ${HELIX_ROD_BENCH_OPT})

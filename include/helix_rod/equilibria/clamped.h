@@ -159,9 +159,18 @@ struct ClampedEquilibrium {
   bool ok() const { return status != Status::NO_EQUILIBRIUM && status != Status::INVALID_INPUT; }
 };
 
+/// Settings of the search for every equilibrium at one target (clamped_search.h; its defaults).
+struct ClampedSearchOptions {
+  int neighbours = 128;        ///< atlas samples looked at (nearest to the target; dead load: half of it)
+  int max_starts = 40;         ///< Newton runs at most, held tip
+  int max_starts_wrench = 24;  ///< Newton runs at most, dead load
+  int max_iterations = 20;     ///< Newton iterations per run
+};
+
 /// Options of the clamped solvers.
 struct ClampedOptions {
-  bool find_others = true;   ///< also run the documented search for every other equilibrium
+  bool find_others = true;   ///< also run the documented search for every other equilibrium (clamped_search.h)
+  ClampedSearchOptions search;  ///< its settings
   int max_steps = 400;       ///< continuation steps (accepted and rejected)
   double min_step = 1e-7;    ///< smallest continuation step (fraction of the path)
   int max_iterations = 40;   ///< Newton iterations per solve from a start (search)

@@ -63,14 +63,6 @@ constexpr double kSearchForceBox = 200.0;
 /// The searched box: |m(0)| L/A <= kSearchMomentBox.
 constexpr double kSearchMomentBox = 40.0;
 
-/// Settings of a search (defaults are what the solvers, the node and the service use).
-struct ClampedSearchOptions {
-  int neighbours = 128;        ///< atlas samples looked at (nearest to the target; dead load: half of it)
-  int max_starts = 40;         ///< Newton runs at most, held tip
-  int max_starts_wrench = 24;  ///< Newton runs at most, dead load
-  int max_iterations = 20;     ///< Newton iterations per run
-};
-
 /// What the search found (the equilibria are distinct; no verdicts, see clamped_stability.h).
 struct ClampedSearchResult {
   std::vector<ClampedEquilibrium> equilibria;  ///< every distinct equilibrium found, in the order found

@@ -15,6 +15,8 @@
 #include <memory>
 #include <mutex>
 #include <random>
+#include <thread>
+#include <atomic>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -30,9 +32,11 @@ namespace {
 using clamped_internal::Vec6;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 
+constexpr double kPi = 3.14159265358979323846;
+
 // The lattices of the flood fills (slice n.z = 0, n.y >= 0; scaled units A = L = 1): held tip, coarse; dead load,
 // fine (its stable set is small).
-constexpr double kHeldForceStep = 16.0, kHeldMomentStep = 4.0;
+constexpr double kHeldForceStep = 12.0, kHeldMomentStep = 3.0;
 constexpr double kDeadForceStep = 8.0, kDeadMomentStep = 2.0;
 // Samples of the atlas.
 constexpr std::size_t kHeldSamples = 100000;
@@ -89,6 +93,65 @@ double basinDistance(const Vec6& a, const Vec6& b) {
   Vec6 d = a - b;
   d.head<3>() *= 0.125;
   return d.norm();
+}
+
+/**
+ * The mirror image of the scaled base wrench x in the plane through x at angle beta about x (beta = 0: the xy
+ * plane). With S that reflection, a solution's mirror image (positions S r, tangent S d3, d1 -> S d1, d2 -> -S d2
+ * turned likewise) is an equilibrium with base wrench (S n, -S m(0)) (m is a pseudo-vector) and tip pose
+ * (S r(L), S Q(L) S); the clamp (r = 0, Q = I) is its own image.
+ */
+Vec6 mirrored(const Vec6& x, double beta) {
+  Vec6 y = turned(x, -beta);
+  y[2] = -y[2];
+  y[3] = -y[3];
+  y[4] = -y[4];
+  return turned(y, beta);
+}
+
+/// Angles of the planes through x in which the held target (r/L, Q) is (nearly, to 0.05 in pose) its own mirror.
+std::vector<double> poseMirrors(const Vec3& r, const Quat& q0) {
+  const Eigen::Matrix3d Q = q0.toRotationMatrix();
+  std::vector<double> cand;
+  for (const Vec3& v : {r, Vec3(Q.col(0)), Vec3(Q.col(1)), Vec3(Q.col(2))})
+    if (std::hypot(v.y(), v.z()) > 1e-9) {
+      const double b = std::atan2(v.z(), v.y());
+      cand.push_back(b);
+      cand.push_back(b + 0.5 * kPi);
+    }
+  std::vector<double> out;
+  for (double b : cand) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(b, Vec3::UnitX()).toRotationMatrix();
+    const Eigen::Matrix3d S = R * Eigen::Vector3d(1.0, 1.0, -1.0).asDiagonal() * R.transpose();
+    const double d = (S * r - r).norm() + (S * Q * S - Q).norm();
+    if (!(d < 0.05)) continue;
+    bool dup = false;
+    for (double o : out) dup = dup || std::fabs(std::remainder(o - b, kPi)) < 1e-6;
+    if (!dup) out.push_back(b);
+  }
+  return out;
+}
+
+/// Angles of the planes through x in which the dead load (F, M) is (nearly) its own mirror: S F = F, -S M = M.
+std::vector<double> loadMirrors(const Vec3& F, const Vec3& M) {
+  std::vector<double> cand;
+  for (const Vec3& v : {F, M})
+    if (std::hypot(v.y(), v.z()) > 1e-12) {
+      const double b = std::atan2(v.z(), v.y());
+      cand.push_back(b);
+      cand.push_back(b + 0.5 * kPi);
+    }
+  std::vector<double> out;
+  const double scale = F.norm() + M.norm() + 1e-300;
+  for (double b : cand) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(b, Vec3::UnitX()).toRotationMatrix();
+    const Eigen::Matrix3d S = R * Eigen::Vector3d(1.0, 1.0, -1.0).asDiagonal() * R.transpose();
+    if (!((S * F - F).norm() + (S * M + M).norm() < 0.05 * scale)) continue;
+    bool dup = false;
+    for (double o : out) dup = dup || std::fabs(std::remainder(o - b, kPi)) < 1e-6;
+    if (!dup) out.push_back(b);
+  }
+  return out;
 }
 
 // --- Keys --------------------------------------------------------------------------------------------------
@@ -229,30 +292,56 @@ struct Flood {
   std::unordered_map<Node, bool, NodeHash> seen;  // node -> stable
 };
 
+/// f(i) for i in [0, n) on a few threads (the atlas build; the chart and the verdicts are pure functions).
+template <class F>
+void parallelFor(std::size_t n, F f) {
+  const unsigned hw = std::thread::hardware_concurrency();
+  const std::size_t threads = std::min<std::size_t>(std::max(1u, std::min(hw, 4u)), std::max<std::size_t>(1, n / 16));
+  if (threads <= 1) {
+    for (std::size_t i = 0; i < n; ++i) f(i);
+    return;
+  }
+  std::atomic<std::size_t> next(0);
+  auto work = [&]() {
+    for (std::size_t i = next++; i < n; i = next++) f(i);
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+}
+
+/// Breadth-first, level by level (each level's verdicts computed in parallel).
 Flood floodFill(const Rod& unit, const Lattice& lat, StabilityBoundary boundary, const std::vector<Node>& seeds,
                 long* evals) {
   Flood f;
-  std::deque<Node> queue;
-  for (const Node& s : seeds) {
-    if (f.seen.count(s)) continue;
-    const bool st = stableAt(unit, nodeWrench(s, lat), boundary, evals);
-    f.seen.emplace(s, st);
-    if (st) queue.push_back(s);
+  std::atomic<long> count(0);
+  std::vector<Node> level;
+  for (const Node& s : seeds)
+    if (f.seen.emplace(s, false).second) level.push_back(s);
+  while (!level.empty()) {
+    std::vector<char> stable(level.size(), 0);
+    parallelFor(level.size(), [&](std::size_t i) {
+      long e = 0;
+      stable[i] = stableAt(unit, nodeWrench(level[i], lat), boundary, &e) ? 1 : 0;
+      count += e;
+    });
+    std::vector<Node> next;
+    for (std::size_t i = 0; i < level.size(); ++i) {
+      f.seen[level[i]] = stable[i] != 0;
+      if (!stable[i]) continue;
+      f.core.push_back(level[i]);
+      for (int k = 0; k < 5; ++k)
+        for (int step : {-1, 1}) {
+          Node m = level[i];
+          m.i[static_cast<std::size_t>(k)] += step;
+          if (m.i[1] < 0) continue;
+          if (f.seen.emplace(m, false).second) next.push_back(m);
+        }
+    }
+    level.swap(next);
   }
-  while (!queue.empty()) {
-    const Node n = queue.front();
-    queue.pop_front();
-    f.core.push_back(n);
-    for (int k = 0; k < 5; ++k)
-      for (int step : {-1, 1}) {
-        Node m = n;
-        m.i[static_cast<std::size_t>(k)] += step;
-        if (m.i[1] < 0 || f.seen.count(m)) continue;
-        const bool st = stableAt(unit, nodeWrench(m, lat), boundary, evals);
-        f.seen.emplace(m, st);
-        if (st) queue.push_back(m);
-      }
-  }
+  *evals += count;
   return f;
 }
 
@@ -295,7 +384,13 @@ std::shared_ptr<Atlas> buildAtlas(double ratio) {
   if (!held.core.empty()) {
     // Half uniform over the stable cells, half over all cells by image volume (capped at its 99th percentile).
     std::vector<double> w(cells.size());
-    for (std::size_t i = 0; i < cells.size(); ++i) w[i] = cellVolume(unit, nodeWrench(cells[i], held_lat), &evals);
+    std::atomic<long> count(0);
+    parallelFor(cells.size(), [&](std::size_t i) {
+      long e = 0;
+      w[i] = cellVolume(unit, nodeWrench(cells[i], held_lat), &e);
+      count += e;
+    });
+    evals += count;
     std::vector<double> sorted = w;
     std::sort(sorted.begin(), sorted.end());
     const double cap = sorted[static_cast<std::size_t>(0.99 * double(sorted.size() - 1))];
@@ -352,23 +447,32 @@ std::shared_ptr<Atlas> buildAtlas(double ratio) {
     kept.reserve(samples.size());
     std::vector<std::array<double, 7>> data;  // r (3), q (4) | n (3), m(L) (3)
     data.reserve(samples.size());
-    for (const Sample& s : samples) {
-      const Vec6 x = fromFloat(s.x);
+    std::vector<std::array<double, 7>> all(samples.size());
+    std::vector<std::array<float, 3>> tangent(samples.size());
+    std::vector<char> good(samples.size(), 0);
+    parallelFor(samples.size(), [&](std::size_t i) {
+      const Vec6 x = fromFloat(samples[i].x);
       const ClampedRod c = clampedRod(unit, x.head<3>(), x.tail<3>());
-      ++evals;
-      if (!c.ok) continue;
+      if (!c.ok) return;
       const Pose P = clampedPose(c, 1.0);
-      if (!P.position.allFinite() || !P.orientation.coeffs().allFinite()) continue;
-      kept.push_back(s);
+      if (!P.position.allFinite() || !P.orientation.coeffs().allFinite()) return;
       const Vec3 t = P.orientation * Vec3::UnitX();
-      kept.back().t = {{static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z())}};
+      tangent[i] = {{static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z())}};
       if (set == 0) {
         const Quat q = canonical(P.orientation);
-        data.push_back({{P.position.x(), P.position.y(), P.position.z(), q.w(), q.x(), q.y(), q.z()}});
+        all[i] = {{P.position.x(), P.position.y(), P.position.z(), q.w(), q.x(), q.y(), q.z()}};
       } else {
         const Vec3 mL = x.tail<3>() - P.position.cross(x.head<3>());
-        data.push_back({{x[0], x[1], x[2], mL.x(), mL.y(), mL.z(), 0.0}});
+        all[i] = {{x[0], x[1], x[2], mL.x(), mL.y(), mL.z(), 0.0}};
       }
+      good[i] = 1;
+    });
+    evals += static_cast<long>(samples.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (!good[i]) continue;
+      kept.push_back(samples[i]);
+      kept.back().t = tangent[i];
+      data.push_back(all[i]);
     }
     samples.swap(kept);
     for (int g = 0; g < 2; ++g) {
@@ -518,24 +622,34 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   // Samples of filled cells first, then the others, each by distance.
   std::stable_partition(nn.begin(), nn.end(), [&](const auto& v) { return atlas->held[v.second].stable_cell; });
   std::vector<Vec6> starts, found;
-  for (const auto& v : nn) {
-    if (res.starts >= opt.max_starts) break;
-    Vec6 x = turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]);
-    bool near = false;
-    for (const Vec6& s : starts) near = near || basinDistance(s, x) < kBasinRadius;
-    for (const Vec6& s : found) near = near || basinDistance(s, x) < kBasinRadius;
-    if (near) continue;
+  auto tryStart = [&](Vec6 x) {
+    for (const Vec6& s : starts)
+      if (basinDistance(s, x) < kBasinRadius) return;
+    for (const Vec6& s : found)
+      if (basinDistance(s, x) < kBasinRadius) return;
     starts.push_back(x);
     ++res.starts;
-    if (!clamped_internal::newtonPose(rod, target, res.symmetric, &x, opt.max_iterations, &res.evaluations))
-      continue;
-    bool dup = false;
+    if (!clamped_internal::newtonPose(rod, target, res.symmetric, &x, opt.max_iterations, &res.evaluations)) return;
     for (const Vec6& s : found) {
       const double sc = 1.0 + std::max(s.lpNorm<Eigen::Infinity>(), x.lpNorm<Eigen::Infinity>());
-      dup = dup || (s - x).lpNorm<Eigen::Infinity>() <= 1e-6 * sc;
+      if ((s - x).lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
     }
-    if (dup) continue;
     found.push_back(x);
+  };
+  for (const auto& v : nn) {
+    if (res.starts >= opt.max_starts) break;
+    tryStart(turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]));
+  }
+  // Symmetries of the target map its solutions to solutions: mirror images (a plane through x that leaves the
+  // target in place), and, for a target nearly on the axis with a nearly pure twist, quarter turns about x (the
+  // neighbours of a solution on its near-circle). Near-symmetric targets: starts.
+  const std::vector<double> mirrors = poseMirrors(r, target.orientation);
+  const bool near_axis = !res.symmetric && std::hypot(r.y(), r.z()) < 0.1 && std::hypot(q.y(), q.z()) < 0.05;
+  for (std::size_t k = 0; k < found.size() && k < 8; ++k) {
+    const Vec6 x = found[k];
+    for (double beta : mirrors) tryStart(mirrored(x, beta));
+    if (near_axis)
+      for (int j = 1; j <= 3; ++j) tryStart(turned(x, 0.5 * kPi * j));
   }
   for (const Vec6& x : found) {
     ClampedEquilibrium e = clamped_internal::poseEquilibrium(rod, target, res.symmetric, x, &res.evaluations);
@@ -587,17 +701,17 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
     turn(turn_by, &t[1], &t[2]);
     tryStart(consistentStart(F, M, t, s6.tail<3>()));
   }
-  // A nearly axial load: its solutions lie near circles about x; each one found, turned by quarter turns, starts
-  // the search for the others of its circle.
+  // Symmetries of the load: mirror images (a plane through x that leaves F and the pseudo-vector M in place) and,
+  // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
+  const std::vector<double> mirrors = loadMirrors(F, M);
   const double lateral = std::hypot(F.y(), F.z()) / (F.norm() + 1e-300) + std::hypot(M.y(), M.z()) / (M.norm() + 1.0);
-  if (lateral < 0.2) {
-    const std::vector<Vec3> first = found;
-    for (const Vec3& x : first)
-      for (int k = 1; k <= 3; ++k) {
-        Vec6 y;
-        y << F, x;
-        tryStart(turned(y, 0.5 * 3.14159265358979323846 * k).tail<3>());
-      }
+  const bool near_axis = !res.symmetric && lateral < 0.2;
+  for (std::size_t k = 0; k < found.size() && k < 8; ++k) {
+    Vec6 y;
+    y << F, found[k];
+    for (double beta : mirrors) tryStart(mirrored(y, beta).tail<3>());
+    if (near_axis)
+      for (int j = 1; j <= 3; ++j) tryStart(turned(y, 0.5 * kPi * j).tail<3>());
   }
   for (const Vec3& x : found) {
     ClampedEquilibrium e =

@@ -9,6 +9,7 @@
 
 #include "helix_rod/equilibria/clamped.h"
 #include "clamped_newton.h"
+#include "helix_rod/equilibria/clamped_search.h"
 
 namespace helix_rod {
 
@@ -487,11 +488,34 @@ std::string checkWrenchInput(const Rod& rod, const Vec3& F, const Vec3& M) {
   return "";
 }
 
-/// The search for other equilibria at the full load (clamped.h).
+/// Equilibria of an atlas search (clamped_search.h) not yet in @p found (scaled unknowns of size N) become others.
+template <int N>
+void addSearched(const ClampedSearchResult& r, const Rod& rod, std::vector<VecN<N>>* found, ClampedSolution* sol) {
+  const double A = rod.stiffness.A, L = rod.length;
+  for (const ClampedEquilibrium& e : r.equilibria) {
+    VecN<N> x;
+    if (N == 3)
+      x.template head<3>() = e.base_moment * (L / A);
+    else
+      x << e.base_force * (L * L / A), e.base_moment * (L / A);
+    bool dup = false;
+    for (const auto& f : *found) dup = dup || sameSolution<N>(f, x);
+    if (dup) continue;
+    found->push_back(x);
+    sol->others.push_back(e);
+  }
+  sol->evaluations += r.evaluations;
+}
+
+/// The search for other equilibria at the full load (clamped.h): the atlas search, then a few starts of the load's
+/// own (the helices of the same wrench, the straight rod's moment with one more loop or twist).
 void searchWrench(const WrenchProblem& P, const Vec3& F, const Vec3& M, const ClampedOptions& opt,
                   ClampedSolution* sol) {
   const Rod& rod = P.rod;
   const double A = rod.stiffness.A, L = rod.length;
+  std::vector<VecN<3>> found;
+  if (sol->selected.ok()) found.push_back(sol->selected.base_moment * (L / A));
+  addSearched<3>(searchClampedWrench(rod, F, M, opt.search), rod, &found, sol);
   std::vector<VecN<3>> starts;
   starts.push_back(VecN<3>::Zero());
   const VecN<3> straight = (M + Vec3(L, 0, 0).cross(F)) * (L / A);
@@ -501,8 +525,6 @@ void searchWrench(const WrenchProblem& P, const Vec3& F, const Vec3& M, const Cl
   // One more loop about y or z, one more twist about x, around the straight rod's moment.
   for (const Vec3& e : {Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1), Vec3(1, 0, 0), Vec3(-1, 0, 0)})
     starts.push_back(straight + 2.0 * kPi * e);
-  std::vector<VecN<3>> found;
-  if (sol->selected.ok()) found.push_back(sol->selected.base_moment * (L / A));
   collectOthers<3>(P, starts, opt, &found, sol, [&](const ClampedRod& c) { return wrenchResidual(c, F, M); });
 }
 
@@ -602,21 +624,16 @@ std::vector<VecN<6>> poseStarts(const PoseProblem& P, double t, bool search) {
   return s;
 }
 
+/// The search for other equilibria at the target (clamped.h): the atlas search (clamped_search.h).
 void searchPose(const PoseProblem& P, const Pose& tip, const ClampedOptions& opt, ClampedSolution* sol) {
   const double L = P.rod.length, A = P.rod.stiffness.A;
-  std::vector<VecN<6>> starts = poseStarts(P, 1.0, true);
   std::vector<VecN<6>> found;
   if (sol->selected.ok()) {
     VecN<6> xs;
     xs << sol->selected.base_force * (L * L / A), sol->selected.base_moment * (L / A);
     found.push_back(xs);
-    for (const Vec3& e : {Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)}) {
-      VecN<6> y = xs;
-      y.tail<3>() += 2.0 * kPi * e;
-      starts.push_back(y);
-    }
   }
-  collectOthers<6>(P, starts, opt, &found, sol, [&](const ClampedRod& c) { return poseResidual(c, tip); });
+  addSearched<6>(searchClampedPose(P.rod, tip, opt.search), P.rod, &found, sol);
 }
 
 std::string checkPoseInput(const Rod& rod, const Pose& tip) {
