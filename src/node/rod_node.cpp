@@ -133,14 +133,6 @@ ClampedEquilibrium chartEquilibrium(const ClampedRod& c) {
   return e;
 }
 
-/// A held tip pose symmetric about the base tangent x (on the x axis, turned about x only): its equilibria form a
-/// circle (every rotation of one about x), so a continuation from one of them has no direction to follow.
-bool symmetricAboutX(const Pose& p, double L) {
-  const double tol = 1e-9;
-  return std::hypot(p.position.y(), p.position.z()) <= tol * L &&
-         std::hypot(p.orientation.y(), p.orientation.z()) <= tol;
-}
-
 /// The drawable shape of a clamped rod (its own copy of the chart).
 std::shared_ptr<const DrawableShape> clampedShape(const ClampedRod& c, double max_curvature) {
   auto rod = std::make_shared<const ClampedRod>(c);
@@ -477,16 +469,14 @@ bool RodNode::solveInput(const Input& in, Clock::time_point t0, bool fresh, std:
       }
       break;
     case Input::TIP_POSE: {
-      // Both ends held: continued from the last both-ends equilibrium (the first from the straight rod). From a
-      // pose symmetric about x (one of a circle of equilibria) a continuation has no direction: from the straight
-      // rod then, which picks the least-energy buckled shape for the new pose.
+      // Both ends held: continued from the last both-ends equilibrium (the first from the straight rod); from a pose
+      // symmetric about x (one of a circle of equilibria) continueClampedPose keeps the equilibrium nearest in base
+      // wrench at the new pose (clamped.h).
       ClampedOptions co;
       co.find_others = false;
-      const bool cold = fresh || !last_both_ends_ || symmetricAboutX(last_both_ends_->tip_pose, rod_.length);
+      const bool cold = fresh || !last_both_ends_;
       ClampedSolution sol = cold ? solveClampedPose(rod_, in.tip, co)
                                  : continueClampedPose(rod_, *last_both_ends_, in.tip, co);
-      if (cold && !fresh && last_both_ends_ && sol.ok())
-        sol.selected.message += " (the previous pose is symmetric about x: no direction to continue from it)";
       if (!clampedOutcome(sol, RodConfiguration::BOUNDARY_BOTH_CLAMPED, "tip pose " + poseText(in.tip), cold, in,
                           &o, &unchanged, error))
         return false;

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include "helix_rod/equilibria/elliptic.h"
@@ -37,6 +38,21 @@ SelfContact helixSelfContact(const HelixBranch& b, double d);
 /// Self-contact of a sampled curve: positions at increasing arc lengths @p s, curvature bound @p kappa_max.
 SelfContact sampledSelfContact(const std::vector<double>& s, const std::vector<Vec3>& positions, double d,
                                double kappa_max);
+
+/**
+ * @brief Self-contact of a curve known at every arc length (@p curve, e.g. a clamped rod's chart), sampled at
+ * @p s / @p positions (increasing arc lengths, the curve's own points): every pair of parts more than pi d/2 apart
+ * along the rod is compared. The sampled polyline locates the closest pairs (segment-to-segment distances, pairs of
+ * segments wholly more than pi d/2 apart, or the parts of a segment that are; bounding spheres of runs of 16
+ * segments prune the rest). The polyline's distance is within twice its chord deviation dev = kappa_max h^2/8 (h
+ * the longest segment) of the curve's; where that cannot decide the contact (|distance - d| <= 2 dev), the closest
+ * pairs (up to 4 within 2 dev of the smallest) are refined on the curve itself (alternating golden-section
+ * minimisation of |curve(a) - curve(b)| over the two segments and their neighbours, b - a >= pi d/2). So the error is
+ * at most 2 dev (the sampled shape's accuracy: the chord tolerance of the node's adaptive sampling), and at a
+ * contact decision the refinement's; unlike sampledSelfContact's it does not grow with the sample spacing.
+ */
+SelfContact curveSelfContact(const std::vector<double>& s, const std::vector<Vec3>& positions, double d,
+                             double kappa_max, const std::function<Vec3(double)>& curve);
 
 /// Largest curvature of a general configuration: kappa^2 = a - p g - m^2 + l^2 over g in [g1, g2] [1/m].
 double maxCurvature(const EllipticCurve& c);

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <future>
 #include <map>
 #include <memory>
@@ -150,6 +151,96 @@ std::vector<double> loadMirrors(const Vec3& F, const Vec3& M) {
     bool dup = false;
     for (double o : out) dup = dup || std::fabs(std::remainder(o - b, kPi)) < 1e-6;
     if (!dup) out.push_back(b);
+  }
+  return out;
+}
+
+/// Below this (|r_yz|/L and |q_yz|; dead load: the lateral parts) a target counts as beside a symmetric one.
+constexpr double kNearAxis = 0.05;
+
+/// The scaled residual of CLAMPED_POSE at x; false where the chart fails.
+bool poseResidualAt(const Rod& rod, const Pose& tip, const Vec6& x, Vec6* R) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const ClampedRod c = clampedRod(rod, x.head<3>() * (A / (L * L)), x.tail<3>() * (A / L));
+  if (!c.ok) return false;
+  const Pose p = clampedPose(c, L);
+  R->head<3>() = (p.position - tip.position) / L;
+  R->tail<3>() = rotationVector(tip.orientation.conjugate() * p.orientation);
+  return R->allFinite();
+}
+
+/// The scaled residual of CLAMPED_WRENCH at x = m(0) L/A under (force, torque); false where the chart fails.
+bool wrenchResidualAt(const Rod& rod, const Vec3& force, const Vec3& torque, const Vec3& x, Vec3* R) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const Vec3 m0 = x * (A / L);
+  const ClampedRod c = clampedRod(rod, force, m0);
+  if (!c.ok) return false;
+  *R = (m0 - clampedPose(c, L).position.cross(force) - torque) * (L / A);
+  return R->allFinite();
+}
+
+/**
+ * Starts beside a circle of solutions (a target near a symmetric one, whose circle passes through xc; @p turn turns
+ * the unknowns about x). Newton meets a nearly singular Jacobian there (the circle is broken only by the target's
+ * small asymmetry), so the circle is followed instead: at 36 turns of xc, two Gauss-Newton steps across it (the SVD
+ * pseudo-inverse without its smallest singular direction, the circle's) bring the point onto the valley of the
+ * residual, and the residual's component along the smallest left singular vector, g (its sign kept continuous
+ * around the circle), changes sign where the valley meets a solution; each sign change, interpolated, is a start.
+ * xc itself when it is on the axis (no circle).
+ */
+template <int N, class Residual, class Turn>
+std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double, N, 1>& xc, Residual residual,
+                                                       Turn turn) {
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using MatN = Eigen::Matrix<double, N, N>;
+  std::vector<VecN> out;
+  if ((turn(xc, 0.5 * kPi) - xc).norm() <= 1e-9 * (1.0 + xc.norm())) {
+    out.push_back(xc);
+    return out;
+  }
+  constexpr int K = 36;
+  std::array<VecN, K> y;
+  std::array<double, K> g;
+  std::array<bool, K> ok;
+  Eigen::Matrix<double, N, 1> u_prev = Eigen::Matrix<double, N, 1>::Zero();
+  for (int k = 0; k < K; ++k) {
+    VecN x = turn(xc, 2.0 * kPi * k / K), R;
+    ok[k] = false;
+    MatN J;
+    for (int it = 0; it < 3; ++it) {
+      if (!residual(x, &R)) break;
+      bool jok = true;
+      for (int j = 0; j < N && jok; ++j) {
+        VecN xp = x, Rp;
+        const double h = 1e-7 * std::max(1.0, std::fabs(x[j]));
+        xp[j] += h;
+        jok = residual(xp, &Rp);
+        J.col(j) = (Rp - R) / h;
+      }
+      if (!jok) break;
+      Eigen::JacobiSVD<MatN> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      VecN u = svd.matrixU().col(N - 1);
+      if (u.dot(u_prev) < 0.0) u = -u;
+      if (it == 2) {  // after two steps: record g and the point
+        g[k] = u.dot(R);
+        u_prev = u;
+        ok[k] = true;
+        break;
+      }
+      VecN c = svd.matrixU().transpose() * R;
+      const auto& sv = svd.singularValues();
+      for (int i = 0; i < N; ++i) c[i] = (i < N - 1 && sv[i] > 1e-12 * sv[0]) ? c[i] / sv[i] : 0.0;
+      const VecN d = svd.matrixV() * c;
+      const double dn = d.norm(), cap = 0.5 + 0.05 * x.norm();
+      x -= (dn > cap ? cap / dn : 1.0) * d;
+    }
+    y[k] = x;
+  }
+  for (int k = 0; k < K; ++k) {
+    const int k1 = (k + 1) % K;
+    if (!ok[k] || !ok[k1] || !(g[k] * g[k1] <= 0.0)) continue;
+    const double w = g[k] == g[k1] ? 0.5 : g[k] / (g[k] - g[k1]);
+    out.push_back((1.0 - w) * y[k] + w * y[k1]);
   }
   return out;
 }
@@ -644,12 +735,29 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   // target in place), and, for a target nearly on the axis with a nearly pure twist, quarter turns about x (the
   // neighbours of a solution on its near-circle). Near-symmetric targets: starts.
   const std::vector<double> mirrors = poseMirrors(r, target.orientation);
-  const bool near_axis = !res.symmetric && std::hypot(r.y(), r.z()) < 0.1 && std::hypot(q.y(), q.z()) < 0.05;
+  const bool near_axis = !res.symmetric && std::hypot(r.y(), r.z()) < kNearAxis && std::hypot(q.y(), q.z()) < kNearAxis;
+  if (near_axis) {
+    // Beside a symmetric pose the solutions lie near the circles of the symmetric one (the nearest pose on the axis
+    // with a pure twist), where Newton meets a nearly singular Jacobian: the circles are searched there and each is
+    // sampled around x, the local minima of the residual at the target starting Newton.
+    Quat qs(q.w(), q.x(), 0.0, 0.0);
+    qs.normalize();
+    const Pose sym{Vec3(target.position.x(), 0.0, 0.0), qs};
+    const ClampedSearchResult rs = searchClampedPose(rod, sym, opt);
+    res.evaluations += rs.evaluations;
+    const double A = rod.stiffness.A;
+    for (const ClampedEquilibrium& e : rs.equilibria) {
+      Vec6 xc;
+      xc << e.base_force * (L * L / A), e.base_moment * (L / A);
+      for (const Vec6& x : circleStarts<6>(
+               xc, [&](const Vec6& y, Vec6* R) { return poseResidualAt(rod, target, y, R); },
+               [](const Vec6& y, double t) { return turned(y, t); }))
+        tryStart(x);
+    }
+  }
   for (std::size_t k = 0; k < found.size() && k < 8; ++k) {
     const Vec6 x = found[k];
     for (double beta : mirrors) tryStart(mirrored(x, beta));
-    if (near_axis)
-      for (int j = 1; j <= 3; ++j) tryStart(turned(x, 0.5 * kPi * j));
   }
   for (const Vec6& x : found) {
     ClampedEquilibrium e = clamped_internal::poseEquilibrium(rod, target, res.symmetric, x, &res.evaluations);
@@ -705,13 +813,27 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
   const std::vector<double> mirrors = loadMirrors(F, M);
   const double lateral = std::hypot(F.y(), F.z()) / (F.norm() + 1e-300) + std::hypot(M.y(), M.z()) / (M.norm() + 1.0);
-  const bool near_axis = !res.symmetric && lateral < 0.2;
+  if (!res.symmetric && lateral < kNearAxis) {
+    // Beside an axial load: the circles of the axial one (force and moment projected on x), sampled around x.
+    const Vec3 Fs(force.x(), 0.0, 0.0), Ms(torque.x(), 0.0, 0.0);
+    const ClampedSearchResult rs = searchClampedWrench(rod, Fs, Ms, opt);
+    res.evaluations += rs.evaluations;
+    for (const ClampedEquilibrium& e : rs.equilibria) {
+      const Vec3 xc = e.base_moment * (L / A);
+      for (const Vec3& x : circleStarts<3>(
+               xc, [&](const Vec3& y, Vec3* R) { return wrenchResidualAt(rod, force, torque, y, R); },
+               [](const Vec3& y, double t) {
+                 Vec3 z = y;
+                 turn(t, &z[1], &z[2]);
+                 return z;
+               }))
+        tryStart(x);
+    }
+  }
   for (std::size_t k = 0; k < found.size() && k < 8; ++k) {
     Vec6 y;
     y << F, found[k];
     for (double beta : mirrors) tryStart(mirrored(y, beta).tail<3>());
-    if (near_axis)
-      for (int j = 1; j <= 3; ++j) tryStart(turned(y, 0.5 * kPi * j).tail<3>());
   }
   for (const Vec3& x : found) {
     ClampedEquilibrium e =

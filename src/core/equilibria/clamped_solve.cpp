@@ -294,7 +294,14 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
   PathResult<N> out;
   Point<N> cur = p0;
   double t = 0.0, h = std::min(1.0, h0);
-  double det_sign = cur.J.determinant() >= 0.0 ? 1.0 : -1.0;
+  // The sign of det J is followed where it is determined: a forward-difference Jacobian is accurate to ~1e-7, so
+  // along the path, below a reciprocal condition of 1e-6 (beside a symmetric pose, where the margin falls like the
+  // offset squared), its sign is rounding and the last determined one is kept (a fold between is seen at the next
+  // determined point: det J changes sign across a fold, and only touches zero beside a symmetric pose). A start
+  // with no sign at all (rcond <= 1e-12: on a circle of solutions) takes it from the first determined point.
+  auto determined = [](const MatN<N>& J) { return Eigen::PartialPivLU<MatN<N>>(J).rcond() > 1e-6; };
+  double det_sign =
+      Eigen::PartialPivLU<MatN<N>>(cur.J).rcond() > 1e-12 ? (cur.J.determinant() >= 0.0 ? 1.0 : -1.0) : 0.0;
   int total = 0;
   while (t < 1.0) {
     if (++total > opt.max_steps) {
@@ -342,9 +349,13 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
           if (fdJacobian(P, q.x, tn, q.R, &Jf)) q.J = Jf;
           s = q.J.determinant() >= 0.0 ? 1.0 : -1.0;
         }
-        // A rank-deficient Jacobian (a symmetric problem's circle of solutions) has no sign to follow.
-        const bool degenerate = P.symmetric || !(Eigen::PartialPivLU<MatN<N>>(q.J).rcond() > 1e-12);
-        if (degenerate) s = det_sign;
+        // A rank-deficient Jacobian (a symmetric problem's circle of solutions, or det J within its rounding of 0)
+        // has no sign to follow.
+        const bool degenerate = P.symmetric || !determined(q.J);
+        if (degenerate || det_sign == 0.0) {
+          if (!degenerate) det_sign = s;
+          s = det_sign;
+        }
         if (s != det_sign) {
           if (smooth && h < 0.05) {
             out.note += (out.note.empty() ? "" : "; ") + std::string("passed a singular Jacobian (bifurcation) near t = ") +
@@ -740,6 +751,57 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
 
 }  // namespace
 
+namespace {
+
+/// Whether @p e is one of a circle of equilibria at its own target (held: tip on the x axis with a pure twist;
+/// dead load: force and tip moment along x, to 1e-9) and not itself invariant (base wrench off the axis).
+bool onCircle(const ClampedEquilibrium& e, bool held) {
+  const double A = e.rod.rod.stiffness.A, L = e.rod.rod.length;
+  const Vec3 &n = e.base_force, &m0 = e.base_moment;
+  const double off = std::hypot(n.y(), n.z()) * L * L / A + std::hypot(m0.y(), m0.z()) * L / A;
+  if (!(off > 1e-9 * (1.0 + n.norm() * L * L / A + m0.norm() * L / A))) return false;
+  if (held) {
+    Quat q = e.tip_pose.orientation.normalized();
+    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+    return std::hypot(e.tip_pose.position.y(), e.tip_pose.position.z()) <= 1e-9 * L &&
+           std::hypot(q.y(), q.z()) <= 1e-9;
+  }
+  const double sc = n.norm() * L + e.tip_moment.norm() + 1e-300;
+  return std::hypot(n.y(), n.z()) * L <= 1e-9 * sc && std::hypot(e.tip_moment.y(), e.tip_moment.z()) <= 1e-9 * sc;
+}
+
+/// Leaving a circle of equilibria (the previous target symmetric, the new one not): a continuation has no direction
+/// there (the Jacobian is singular along the circle) and the circle breaks into a few equilibria; the rod keeps the
+/// one nearest to where it was, i.e. the equilibrium nearest in base wrench among those the search finds at the new
+/// target. False when the search finds none (then the plain continuation is tried).
+bool leaveCircle(const Rod& rod, const ClampedEquilibrium& previous, const ClampedSearchResult& r, bool held,
+                 const ClampedOptions& opt, ClampedSolution* sol) {
+  const double A = rod.stiffness.A, L = rod.length;
+  int best = -1;
+  double bd = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < r.equilibria.size(); ++i) {
+    const ClampedEquilibrium& e = r.equilibria[i];
+    const double d = std::hypot((e.base_force - previous.base_force).norm() * L * L / A,
+                                (e.base_moment - previous.base_moment).norm() * L / A);
+    if (d < bd) bd = d, best = static_cast<int>(i);
+  }
+  if (best < 0) return false;
+  sol->selected = r.equilibria[static_cast<std::size_t>(best)];
+  sol->status = sol->selected.status;
+  sol->message = "continued from a symmetric " + std::string(held ? "pose" : "load") + " (one of a circle of "
+                 "equilibria): the equilibrium nearest in base wrench (" + num(bd) + " scaled) of the " +
+                 std::to_string(r.equilibria.size()) + " the search finds at the new target";
+  sol->selected.message = sol->message;
+  if (opt.find_others)
+    for (std::size_t i = 0; i < r.equilibria.size(); ++i)
+      if (static_cast<int>(i) != best) sol->others.push_back(r.equilibria[i]);
+  sol->evaluations = r.evaluations;
+  sol->solve_time = r.seconds;
+  return true;
+}
+
+}  // namespace
+
 ClampedSolution solveClampedWrench(const Rod& rod, const Vec3& F, const Vec3& M, const ClampedOptions& opt) {
   const std::string bad = checkWrenchInput(rod, F, M);
   if (!bad.empty()) return invalid(bad);
@@ -754,6 +816,10 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
   const std::string bad = checkWrenchInput(rod, F, M);
   if (!bad.empty()) return invalid(bad);
   if (!previous.ok() || !previous.rod.ok) return solveClampedWrench(rod, F, M, opt);
+  if (!axisymmetricLoad(F, M) && onCircle(previous, false)) {
+    ClampedSolution sol;
+    if (leaveCircle(rod, previous, searchClampedWrench(rod, F, M, opt.search), false, opt, &sol)) return sol;
+  }
   const double A = rod.stiffness.A, L = rod.length;
   Point<3> start;
   start.x = previous.base_moment * (L / A);
@@ -817,6 +883,10 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
   if (tip.position.norm() > L * (1.0 - 1e-12) || !previous.ok() || !previous.rod.ok ||
       previous.tip_pose.position.norm() >= L * (1.0 - 1e-12))
     return solveClampedPose(rod, tip, opt);
+  if (!axisymmetricTarget(tip) && onCircle(previous, true)) {
+    ClampedSolution sol;
+    if (leaveCircle(rod, previous, searchClampedPose(rod, tip, opt.search), true, opt, &sol)) return sol;
+  }
   Point<6> start;
   start.x << previous.base_force * (L * L / A), previous.base_moment * (L / A);
   PoseProblem P;

@@ -1,7 +1,10 @@
 // The node's stability API (clamped_stability.h): clamped equilibria, helix branches, the stable branch rule, snap.
 #include "helix_rod/stability/clamped_stability.h"
 
+#include "helix_rod/equilibria/clamped_search.h"
+
 #include <Eigen/Dense>
+#include <Eigen/SVD>
 
 #include <cmath>
 #include <cstdio>
@@ -170,13 +173,98 @@ StateEvaluator clampedEvaluator(const ClampedRod& c) {
   return [c](double s) { return clampedState(c, s); };
 }
 
+namespace {
+
+/// Whether @p eq is one of a circle of equilibria (physics.md §11): its target is invariant under rotations about x
+/// (held: tip on the x axis with a pure twist; cantilever: force and tip moment along x, to 1e-9 relative) and it is
+/// not itself invariant (its base wrench is not along x).
+bool onSymmetryCircle(const Rod& rod, const ClampedEquilibrium& eq, StabilityBoundary boundary) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const Vec3& n = eq.base_force;
+  const Vec3& m0 = eq.base_moment;
+  const double off = std::hypot(n.y(), n.z()) * L * L / A + std::hypot(m0.y(), m0.z()) * L / A;
+  if (!(off > 1e-9 * (1.0 + n.norm() * L * L / A + m0.norm() * L / A))) return false;
+  if (boundary == StabilityBoundary::BOTH_CLAMPED) {
+    Quat q = eq.tip_pose.orientation.normalized();
+    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+    const Vec3& r = eq.tip_pose.position;
+    return std::hypot(r.y(), r.z()) <= 1e-9 * L && std::hypot(q.y(), q.z()) <= 1e-9;
+  }
+  const Vec3& M = eq.tip_moment;
+  const double scale = n.norm() * L + M.norm() + 1e-300;
+  return std::hypot(n.y(), n.z()) * L <= 1e-9 * scale && std::hypot(M.y(), M.z()) <= 1e-9 * scale;
+}
+
+/// The singular values (descending) of the Jacobian of eq's scaled boundary residual with respect to its scaled
+/// unknowns at eq (held: (n L^2/A, m(0) L/A) -> tip pose; cantilever: m(0) L/A -> m(L) L/A), by forward differences.
+Eigen::VectorXd residualSingularValues(const Rod& rod, const ClampedEquilibrium& eq, bool held) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const int N = held ? 6 : 3;
+  Eigen::VectorXd x(N);
+  if (held)
+    x << eq.base_force * (L * L / A), eq.base_moment * (L / A);
+  else
+    x = eq.base_moment * (L / A);
+  auto value = [&](const Eigen::VectorXd& y, Eigen::VectorXd* v) {
+    const Vec3 n = held ? Vec3(y.head<3>() * (A / (L * L))) : eq.base_force;
+    const Vec3 m0 = (held ? Vec3(y.tail<3>()) : Vec3(y)) * (A / L);
+    const ClampedRod c = clampedRod(rod, n, m0);
+    if (!c.ok) return false;
+    const Pose p = clampedPose(c, L);
+    v->resize(N);
+    if (held) {
+      v->head<3>() = p.position / L;
+      v->tail<3>() = rotationVector(eq.tip_pose.orientation.normalized().conjugate() * p.orientation);
+    } else {
+      *v = (m0 - p.position.cross(n)) * (L / A);
+    }
+    return v->allFinite();
+  };
+  Eigen::VectorXd v0, v1;
+  if (!value(x, &v0)) return Eigen::VectorXd();
+  Eigen::MatrixXd J(N, N);
+  for (int j = 0; j < N; ++j) {
+    Eigen::VectorXd y = x;
+    const double h = 1e-6 * std::max(1.0, std::fabs(x[j]));
+    y[j] += h;
+    if (!value(y, &v1)) return Eigen::VectorXd();
+    J.col(j) = (v1 - v0) / h;
+  }
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(J).singularValues();
+}
+
+}  // namespace
+
 StabilityVerdict clampedStability(const Rod& rod, const ClampedEquilibrium& eq, StabilityBoundary boundary,
                                   const StabilityOptions& opt) {
   if (!eq.ok()) return unknownVerdict(boundary, std::string("not an equilibrium (status ") + toString(eq.status) + ")");
   if (!eq.rod.ok) return unknownVerdict(boundary, "the equilibrium has no valid chart: " + eq.rod.message);
   const std::string bad = rodError(rod);
   if (!bad.empty()) return unknownVerdict(boundary, bad);
-  return equilibriumStability(rod, clampedState(eq.rod, 0.0), boundary, opt, clampedEvaluator(eq.rod));
+  StabilityVerdict v = equilibriumStability(rod, clampedState(eq.rod, 0.0), boundary, opt, clampedEvaluator(eq.rod));
+  if (v.stability == Stability::UNKNOWN || !onSymmetryCircle(rod, eq, boundary)) return v;
+  // One of a circle of equilibria: turning it about x is a zero mode of the second variation, so there is a
+  // conjugate point exactly at L (det J(L) = 0 by symmetry) and the plain verdict would be decided by the rounding
+  // around it. Decided with the mode removed instead: a conjugate point before L (beyond 1e-6 L) is a genuine
+  // instability; otherwise the equilibrium is stable modulo the rotation when the rotation is the only null
+  // direction at L (the Jacobian of the boundary residual has one zero singular value), neutral otherwise.
+  constexpr double kSymmetryGap = 1e-6;
+  const std::string circle = "one of a circle of equilibria (the target is invariant under rotations about x)";
+  if (v.critical_length > 0.0 && v.critical_length < 1.0 - kSymmetryGap) {
+    v.note += "; " + circle + ": a conjugate point before the symmetry's neutral one at L";
+    return v;
+  }
+  const Eigen::VectorXd sv = residualSingularValues(rod, eq, boundary == StabilityBoundary::BOTH_CLAMPED);
+  if (sv.size() < 2) return unknownVerdict(boundary, circle + ": the Jacobian at the equilibrium could not be formed");
+  const bool simple = sv[sv.size() - 2] > 1e-5 * sv[0];
+  v.stability = simple ? Stability::STABLE : Stability::UNSTABLE;
+  v.margin = 0.0;
+  v.conjugate_point = 1.0;
+  v.critical_length = 1.0;
+  v.note += "; " + circle + ": " +
+            (simple ? "stable modulo the rotation (the symmetry's zero mode removed; margin 0: neutral along the circle)"
+                    : "neutral beyond the rotation (a second null direction at L; margin 0)");
+  return v;
 }
 
 void branchStabilities(const Rod& rod, const Solution& sol, std::vector<StabilityVerdict>* out,
@@ -327,8 +415,47 @@ SnapResult snapOnce(const Rod& rod, const ClampedEquilibrium& start, StabilityBo
 
 }  // namespace
 
-SnapResult snapClamped(const Rod& rod, const ClampedEquilibrium& start, StabilityBoundary boundary,
-                       const CriticalMode& mode, const SnapOptions& opt) {
+namespace {
+
+/// Scaled distance of two base wrenches, (n L^2/A, m(0) L/A).
+double wrenchDistance(const Rod& rod, const ClampedEquilibrium& a, const ClampedEquilibrium& b) {
+  const double A = rod.stiffness.A, L = rod.length;
+  Eigen::Matrix<double, 6, 1> d;
+  d << (a.base_force - b.base_force) * (L * L / A), (a.base_moment - b.base_moment) * (L / A);
+  return d.norm();
+}
+
+/// The equilibria the search (clamped_search.h) finds at a held tip pose or under a dead load, with verdicts.
+struct Candidates {
+  std::vector<ClampedEquilibrium> equilibria;
+  std::vector<StabilityVerdict> verdicts;
+};
+
+Candidates searchAt(const Rod& rod, bool held, const Pose& tip, const Vec3& force, const Vec3& torque,
+                    const StabilityOptions& sopt) {
+  Candidates c;
+  const ClampedSearchResult r = held ? searchClampedPose(rod, tip) : searchClampedWrench(rod, force, torque);
+  for (const ClampedEquilibrium& e : r.equilibria) {
+    c.equilibria.push_back(e);
+    c.verdicts.push_back(clampedStability(rod, e, clampedBoundary(held), sopt));
+  }
+  return c;
+}
+
+/// Index of the STABLE candidate nearest in base wrench to @p from (-1: none).
+int nearestStable(const Rod& rod, const Candidates& c, const ClampedEquilibrium& from) {
+  int best = -1;
+  double bd = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < c.equilibria.size(); ++i) {
+    if (c.verdicts[i].stability != Stability::STABLE) continue;
+    const double d = wrenchDistance(rod, c.equilibria[i], from);
+    if (d < bd) bd = d, best = static_cast<int>(i);
+  }
+  return best;
+}
+
+SnapResult snapAlongMode(const Rod& rod, const ClampedEquilibrium& start, StabilityBoundary boundary,
+                         const CriticalMode& mode, const SnapOptions& opt) {
   ClampedEquilibrium from = start, down;
   CriticalMode m = mode;
   StabilityVerdict down_v;
@@ -358,12 +485,66 @@ SnapResult snapClamped(const Rod& rod, const ClampedEquilibrium& start, Stabilit
   return r;
 }
 
+}  // namespace
+
+SnapResult snapClamped(const Rod& rod, const ClampedEquilibrium& start, StabilityBoundary boundary,
+                       const CriticalMode& mode, const SnapOptions& opt) {
+  SnapResult r = snapAlongMode(rod, start, boundary, mode, opt);
+  if (r.ok || !start.ok() || !start.rod.ok || !rodError(rod).empty()) return r;
+  // Nothing stable along the critical mode: the stable equilibrium nearest in base wrench that the search finds at
+  // the start's own tip pose or load (where the rod is likeliest to land; never a far one while a near one exists).
+  StabilityOptions sopt = opt.stability;
+  sopt.mode_samples = 0;
+  const bool held = boundary == StabilityBoundary::BOTH_CLAMPED;
+  const Candidates c = searchAt(rod, held, start.tip_pose, start.base_force, start.tip_moment, sopt);
+  const int k = nearestStable(rod, c, start);
+  if (k < 0) {
+    r.message += "; a search at the same " + std::string(held ? "tip pose" : "load") + " found " +
+                 std::to_string(c.equilibria.size()) + " equilibria, none stable";
+    return r;
+  }
+  const std::string along = r.message;
+  r.ok = true;
+  r.equilibrium = c.equilibria[static_cast<std::size_t>(k)];
+  r.equilibrium.message = "snapped";
+  r.verdict = c.verdicts[static_cast<std::size_t>(k)];
+  r.amplitude = wrenchDistance(rod, r.equilibrium, start);
+  r.message = "snapped: the stable equilibrium nearest in base wrench (" + num(r.amplitude) + " scaled) of the " +
+              std::to_string(c.equilibria.size()) + " a search finds at the same " + (held ? "tip pose" : "load") +
+              ", margin " + num(r.verdict.margin) + " (along the critical mode: " + along + ")";
+  return r;
+}
+
 SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarget& target, bool was_stable) {
   SettledRod out;
   const bool both = target.held_tip;
   const StabilityBoundary kind = clampedBoundary(both);
   const bool fold = !sol->ok() && sol->status != Status::INVALID_INPUT && sol->last.ok();
-  if (!sol->ok() && !fold) return out;
+  if (!sol->ok() && !fold) {
+    // No quasi-static path at all (nothing to continue from the unloaded / straight rod): the stable equilibrium of
+    // least potential (elastic energy, minus F . r(L) for a cantilever) that the search finds at the target.
+    if (sol->status == Status::INVALID_INPUT) return out;
+    const Candidates c = searchAt(rod, both, target.tip, target.force, target.torque, StabilityOptions());
+    int best = -1;
+    double bu = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < c.equilibria.size(); ++i) {
+      if (c.verdicts[i].stability != Stability::STABLE) continue;
+      const double u = totalPotential(c.equilibria[i], kind);
+      if (u < bu) bu = u, best = static_cast<int>(i);
+    }
+    if (best < 0) {
+      out.note = "no quasi-static path to the target (" + sol->message + ") and no stable equilibrium found there (" +
+                 std::to_string(c.equilibria.size()) + " equilibria)";
+      return out;
+    }
+    sol->selected = c.equilibria[static_cast<std::size_t>(best)];
+    sol->status = sol->selected.status;
+    out.verdict = c.verdicts[static_cast<std::size_t>(best)];
+    out.note = "no quasi-static path to the target (" + sol->message + "): the stable equilibrium of least " +
+               (both ? "elastic energy" : "potential") + " of the " + std::to_string(c.equilibria.size()) +
+               " the search finds there";
+    return out;
+  }
   const ClampedEquilibrium start = sol->ok() ? sol->selected : sol->last;
   out.verdict = clampedStability(rod, start, kind);
   if (sol->ok() && out.verdict.stability != Stability::UNSTABLE) return out;
@@ -405,31 +586,21 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
     }
     snap_why = "snapped at the fold, but the path from the new equilibrium to the target fails: " + cont.message;
   }
-  // Fallback: the equilibria a search finds at the target itself (the cold solve from the unloaded / straight rod and
-  // its multi-start search), the stable one of lowest potential.
-  ClampedOptions co;
-  co.find_others = true;
-  const ClampedSolution cold = both ? solveClampedPose(rod, target.tip, co)
-                                    : solveClampedWrench(rod, target.force, target.torque, co);
-  std::vector<const ClampedEquilibrium*> cands;
-  if (cold.ok()) cands.push_back(&cold.selected);
-  for (const ClampedEquilibrium& e : cold.others) cands.push_back(&e);
-  const ClampedEquilibrium* best = nullptr;
-  StabilityVerdict best_v;
-  double best_u = std::numeric_limits<double>::infinity();
-  for (const ClampedEquilibrium* e : cands) {
-    const StabilityVerdict v = clampedStability(rod, *e, kind);
-    if (v.stability != Stability::STABLE) continue;
-    const double u = e->energy - (both ? 0.0 : target.force.dot(e->tip_pose.position));
-    if (u < best_u) best_u = u, best = e, best_v = v;
-  }
-  if (!best) {
+  // Fallback: the equilibria the search finds at the target itself, the stable one nearest in base wrench to where
+  // the rod was (the equilibrium it snapped to at the fold, else the one left behind).
+  const Candidates c = searchAt(rod, both, target.tip, target.force, target.torque, StabilityOptions());
+  const ClampedEquilibrium& from = (fold && sr.ok) ? sr.equilibrium : start;
+  const int k = nearestStable(rod, c, from);
+  if (k < 0) {
     out.note = why + "; no stable equilibrium found to snap to (along the critical mode: " + snap_why +
-               "; a search at the target found " + std::to_string(cands.size()) + " equilibria, none stable)";
+               "; a search at the target found " + std::to_string(c.equilibria.size()) + " equilibria, none stable)";
     return out;
   }
-  land(*best, best_v, "the stable equilibrium of lowest potential that a search at the target finds (" +
-                          std::to_string(cands.size()) + " equilibria; along the critical mode: " + snap_why + ")");
+  const std::size_t ku = static_cast<std::size_t>(k);
+  land(c.equilibria[ku], c.verdicts[ku],
+       "the stable equilibrium nearest in base wrench (" + num(wrenchDistance(rod, c.equilibria[ku], from)) +
+           " scaled) of the " + std::to_string(c.equilibria.size()) + " a search at the target finds (along the "
+           "critical mode: " + snap_why + ")");
   return out;
 }
 
