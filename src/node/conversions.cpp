@@ -233,7 +233,7 @@ RodConfiguration toConfigurationMsg(const ClampedEquilibrium& e, std::uint8_t bo
     cfg.torsion = chi * sth * cth / R;
     cfg.handedness = static_cast<int8_t>(chi * cth > 0.0 ? 1 : (chi * cth < 0.0 ? -1 : 0));
   }
-  // Self-contact and tension on the samples (between samples each can be off by at most their spacing).
+  // Tension on the samples; self-contact between any two parts more than pi d/2 apart along the rod.
   std::vector<double> s(samples.size());
   std::vector<Vec3> r(samples.size());
   bool tension = !samples.empty();
@@ -243,7 +243,10 @@ RodConfiguration toConfigurationMsg(const ClampedEquilibrium& e, std::uint8_t bo
     tension = tension && n.dot(samples[i].orientation * Vec3::UnitX()) > 0.0;
   }
   cfg.tension = tension;
-  const SelfContact sc = sampledSelfContact(s, r, diameter, e.max_curvature);
+  // Between the samples, on the chart itself (curveSelfContact: segment distances, refined on the curve).
+  const ClampedRod& chart = e.rod;
+  const SelfContact sc = curveSelfContact(s, r, diameter, e.max_curvature,
+                                          [&chart](double at) { return clampedPose(chart, at).position; });
   cfg.self_contact = sc.contact;
   cfg.contact_distance = sc.distance;
   annotateStability(&cfg);

@@ -755,7 +755,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
         tryStart(x);
     }
   }
-  for (std::size_t k = 0; k < found.size() && k < 8; ++k) {
+  for (std::size_t k = 0; k < found.size() && k < 32; ++k) {
     const Vec6 x = found[k];
     for (double beta : mirrors) tryStart(mirrored(x, beta));
   }
@@ -830,7 +830,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
         tryStart(x);
     }
   }
-  for (std::size_t k = 0; k < found.size() && k < 8; ++k) {
+  for (std::size_t k = 0; k < found.size() && k < 32; ++k) {
     Vec6 y;
     y << F, found[k];
     for (double beta : mirrors) tryStart(mirrored(y, beta).tail<3>());

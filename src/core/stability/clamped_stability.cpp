@@ -571,7 +571,7 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
   std::string snap_why = out.verdict.mode.found ? sr.message : "no critical mode: " + out.verdict.note;
   if (sr.ok) {
     if (!fold) {
-      land(sr.equilibrium, sr.verdict, "the stable equilibrium found along the critical mode (" + sr.message + ")");
+      land(sr.equilibrium, sr.verdict, "the stable equilibrium of the snap (" + sr.message + ")");
       return out;
     }
     // Snapped at the fold's load: the rest of the quasi-static path from the equilibrium it snapped to.
@@ -581,7 +581,7 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
                                       : continueClampedWrench(rod, sr.equilibrium, target.force, target.torque, co);
     if (cont.ok()) {
       land(cont.selected, clampedStability(rod, cont.selected, kind),
-           "the stable equilibrium found along the critical mode (" + sr.message + "), continued to the target");
+           "the stable equilibrium of the snap (" + sr.message + "), continued to the target");
       return out;
     }
     snap_why = "snapped at the fold, but the path from the new equilibrium to the target fails: " + cont.message;

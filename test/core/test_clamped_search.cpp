@@ -1,0 +1,280 @@
+// The search for every equilibrium of a clamped rod (clamped_search.h, issue 15) against independent computations:
+// the k-d tree against brute force; the search's set against a multi-start of the shooting reference (its own
+// verdicts along the integrated Cosserat state, and the discrete Hessian); symmetric families against the discrete
+// Hessian; the issue's node scenario (a gripper carried past a symmetric pose) and first pose; the buckled
+// cantilever past Euler with a bias; self-contact against a dense geometric check. The full coverage run is
+// bench/search_coverage (docs/clamped.md).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "helix_rod/equilibria/general.h"
+#include "helix_rod/geometry/kd_tree.h"
+#include "search_reference.h"
+
+namespace helix_rod {
+namespace {
+
+using search_reference::steelRod;
+
+Eigen::Matrix<double, 6, 1> scaledWrench(const Rod& rod, const ClampedEquilibrium& e) {
+  const double A = rod.stiffness.A, L = rod.length;
+  Eigen::Matrix<double, 6, 1> x;
+  x << e.base_force * (L * L / A), e.base_moment * (L / A);
+  return x;
+}
+
+TEST(ClampedSearch, KdTreeFindsTheExactNearestNeighbours) {
+  std::mt19937 g(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<KdTree<7>::Point> pts(3000);
+  std::vector<std::uint32_t> ids(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    for (float& c : pts[i]) c = u(g) * (1.0f + static_cast<float>(i % 3));  // anisotropic clusters
+    ids[i] = static_cast<std::uint32_t>(i);
+  }
+  KdTree<7> tree;
+  tree.build(pts, ids);
+  ASSERT_EQ(tree.size(), pts.size());
+  std::vector<KdTree<7>::Neighbour> nn;
+  for (int q = 0; q < 60; ++q) {
+    KdTree<7>::Point p;
+    for (float& c : p) c = 2.0f * u(g);
+    tree.knn(p, 16, &nn);
+    std::vector<std::pair<float, std::uint32_t>> all;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      float d = 0.0f;
+      for (int k = 0; k < 7; ++k) d += (pts[i][k] - p[k]) * (pts[i][k] - p[k]);
+      all.emplace_back(d, static_cast<std::uint32_t>(i));
+    }
+    std::sort(all.begin(), all.end());
+    ASSERT_EQ(nn.size(), 16u);
+    for (int k = 0; k < 16; ++k) EXPECT_FLOAT_EQ(nn[k].first, all[k].first) << q << " " << k;
+  }
+}
+
+TEST(ClampedSearch, HeldTipContainsEveryStableEquilibriumOfTheReference) {
+  // Hard poses of the issue (steel rod, base orientation): the product's set (selected and others) contains every
+  // stable equilibrium an independent multi-start of the shooting reference finds (verdict along the integrated
+  // state, confirmed by the discrete Hessian), and the margins of those found by both agree.
+  const Rod rod = steelRod();
+  int stable = 0;
+  for (const search_reference::Target& t :
+       {search_reference::pose("(0.3, 0.2, 0) L", Vec3(0.3, 0.2, 0.0)),
+        search_reference::pose("(0.99, 0.01, 0) L", Vec3(0.99, 0.01, 0.0)),
+        search_reference::pose("beside (0, 0.5, 0.3) L turned", Vec3(0.0, 0.5, 0.3), 1.5, Vec3(1, 1, 0))}) {
+    SCOPED_TRACE(t.name);
+    const search_reference::Coverage c = search_reference::compare(rod, t, 24, true);
+    std::printf("[ search   ] %s: reference %d distinct; stable: both %d, reference only %d, product only %d\n",
+                t.name.c_str(), c.reference, c.stable_both, c.stable_reference_only, c.stable_product_only);
+    for (const search_reference::Found& f : c.all) {
+      if (f.stability != Stability::STABLE || !f.in_reference) continue;
+      if (std::fabs(f.margin) > 1e-3) {
+        EXPECT_GT(f.hessian, 0.0) << "reference verdict against the discrete Hessian, margin " << f.margin;
+      }
+      EXPECT_TRUE(f.in_product) << "a stable equilibrium of the reference is missing: margin " << f.margin;
+      ++stable;
+    }
+  }
+  EXPECT_GE(stable, 3);  // the reference finds some (else the test says nothing)
+}
+
+TEST(ClampedSearch, DeadLoadContainsEveryStableEquilibriumOfTheReference) {
+  // The issue's dead loads: axial compression past the Euler load with a lateral bias 1e-3 A/L^2 along a 3-D
+  // direction (the buckled cantilever), and a 3-D load.
+  const Rod rod = steelRod();
+  int stable = 0;
+  for (const search_reference::Target& t :
+       {search_reference::eulerLoad(1.5, Vec3(0.2, 0.7, -0.4)), search_reference::eulerLoad(6.0, Vec3(0.5, 0.5, 0.5)),
+        search_reference::load("3-D", Vec3(-3.0, 2.0, 0.5), Vec3(0.3, -0.8, 0.4))}) {
+    SCOPED_TRACE(t.name);
+    const search_reference::Coverage c = search_reference::compare(rod, t, 24, false);
+    std::printf("[ search   ] %s: reference %d distinct; stable: both %d, reference only %d, product only %d\n",
+                t.name.c_str(), c.reference, c.stable_both, c.stable_reference_only, c.stable_product_only);
+    for (const search_reference::Found& f : c.all)
+      if (f.stability == Stability::STABLE && f.in_reference) {
+        EXPECT_TRUE(f.in_product) << "a stable equilibrium of the reference is missing: margin " << f.margin;
+        ++stable;
+      }
+    // Past Euler the product holds a stable (buckled) equilibrium, whatever the reference found.
+    int product_stable = 0;
+    for (const search_reference::Found& f : c.all) product_stable += f.in_product && f.stability == Stability::STABLE;
+    EXPECT_GE(product_stable, 1);
+  }
+  EXPECT_GE(stable, 1);
+}
+
+TEST(ClampedSearch, TheBuckledCantileverPastEulerIsTheAnswer) {
+  // The issue: 1.5 x Euler with a bias 1e-3 A/L^2: the service answered with the straight rod, UNSTABLE. The solve
+  // with its search and the settle rule (node and service) answer with a stable buckled shape of the same load
+  // (the discrete Hessian of the cantilever: no negative eigenvalue beyond its ~0 one of the near-symmetry).
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  for (double f : {1.5, 4.0}) {
+    const search_reference::Target t = search_reference::eulerLoad(f, Vec3(0.2, 0.7, -0.4));
+    const Vec3 F = t.force * (A / (L * L));
+    ClampedSolution sol = solveClampedWrench(rod, F, Vec3::Zero());
+    const SettledRod s = settleClamped(rod, &sol, ClampedTarget{false, F, Vec3::Zero(), Pose()});
+    ASSERT_TRUE(sol.ok()) << s.note;
+    EXPECT_EQ(s.verdict.stability, Stability::STABLE) << f << " " << s.note << " " << s.verdict.note;
+    EXPECT_GT(sol.selected.max_curvature * L, 0.5) << "buckled";
+    EXPECT_LT(sol.selected.residual, 1e-9);
+    EXPECT_LT((sol.selected.base_force - F).norm(), 1e-12 * F.norm());
+    const double hess = search_reference::discreteHessian(rod, sol.selected.base_force, sol.selected.base_moment, false);
+    EXPECT_GT(hess, -1e-3) << f;
+    std::printf("[ search   ] %.1f x Euler: |m(0)| L/A = %.3f, margin %.2e, discrete Hessian min %.2e; %s\n", f,
+                sol.selected.base_moment.norm() * L / A, s.verdict.margin, hess, s.note.c_str());
+  }
+}
+
+TEST(ClampedSearch, SymmetricFamiliesAreListedOnceAndStableModuloTheRotation) {
+  // Tip on the base axis with the base's orientation (the issue's (-0.5, 0, 0) L) and twisted about it: every solution
+  // lies on a circle. Each circle is listed once (no two entries are turns of each other); a stable one has margin 0
+  // exactly, STABLE with the note; the discrete Hessian of it has one ~0 eigenvalue (the turn) and no negative one.
+  const Rod rod = steelRod();
+  const double L = rod.length;
+  int stable = 0;
+  for (const Pose& tip : {Pose{Vec3(-0.5 * L, 0, 0), Quat::Identity()},
+                          Pose{Vec3(0.6 * L, 0, 0), Quat(Eigen::AngleAxisd(1.0, Vec3::UnitX()))}}) {
+    ASSERT_TRUE(axisymmetricTarget(tip));
+    const ClampedSolution sol = solveClampedPose(rod, tip);
+    std::vector<const ClampedEquilibrium*> all;
+    if (sol.ok()) all.push_back(&sol.selected);
+    for (const ClampedEquilibrium& e : sol.others) all.push_back(&e);
+    ASSERT_GE(all.size(), 1u);
+    for (std::size_t i = 0; i < all.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        EXPECT_FALSE(search_reference::sameWrench(scaledWrench(rod, *all[i]), scaledWrench(rod, *all[j]), true))
+            << "listed twice: " << i << " " << j;
+    for (const ClampedEquilibrium* e : all) {
+      const StabilityVerdict v = clampedStability(rod, *e, StabilityBoundary::BOTH_CLAMPED);
+      ASSERT_NE(v.stability, Stability::UNKNOWN) << v.note;
+      if (v.stability != Stability::STABLE) continue;
+      ++stable;
+      EXPECT_EQ(v.margin, 0.0) << v.note;
+      EXPECT_NE(v.note.find("modulo the rotation"), std::string::npos) << v.note;
+      CosseratOptions o;
+      o.abs_tol = o.rel_tol = 1e-12;
+      const CosseratResult co = integrateCosserat(rod.stiffness, clampBaseState(e->base_force, e->base_moment), 0.0,
+                                                  L, 49, o);
+      ASSERT_TRUE(co.ok);
+      HeldDiscreteRod dr = heldDiscreteRodFrom(rod.stiffness, L, co.states);
+      DiscreteRodOptions dopt;
+      dopt.tolerance = 1e-10;
+      ASSERT_TRUE(dr.solve(dopt).converged);
+      const DiscreteHessian H = dr.hessian();
+      ASSERT_TRUE(H.ok) << H.message;
+      EXPECT_LT(std::fabs(H.eigenvalues(0)), 1e-3 * H.eigenvalues(1)) << "the neutral turn about x";
+      EXPECT_GT(H.eigenvalues(1), 0.0);
+    }
+  }
+  EXPECT_GE(stable, 1);
+}
+
+TEST(ClampedSearch, AGripperCarriedPastASymmetricPoseKeepsItsBranch) {
+  // The issue's node scenario: the buckled loop's offset swept through zero at x = 0.5 L, each pose continued from the
+  // last and settled by the node's rule. The followed branch stays stable (margins >= 0, falling like the offset
+  // squared towards the symmetric pose: margin(y)/margin(2y) ~ 1/4), no fold and no snap, and the base wrench moves
+  // by a bounded amount per step (the continued branch, never a far mirror image).
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  ClampedOptions co;
+  co.find_others = false;
+  ClampedEquilibrium prev;
+  bool have = false, was_stable = false;
+  std::vector<double> margins;
+  for (int k = 0; k <= 8; ++k) {
+    const double y = 0.02 * (1.0 - k / 4.0);
+    const Pose tip{Vec3(0.5 * L, y * L, 0.0), Quat::Identity()};
+    ClampedSolution sol = have ? continueClampedPose(rod, prev, tip, co) : solveClampedPose(rod, tip, co);
+    const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip}, was_stable);
+    ASSERT_TRUE(sol.ok()) << "y = " << y << ": " << sol.message << " / " << s.note;
+    EXPECT_EQ(s.verdict.stability, Stability::STABLE) << "y = " << y << ": " << s.verdict.note;
+    if (have) {
+      EXPECT_FALSE(s.snapped) << "y = " << y << ": " << s.note;
+      const double jump = (scaledWrench(rod, sol.selected) - scaledWrench(rod, prev)).norm();
+      EXPECT_LT(jump, 2.5) << "y = " << y << ": " << sol.message;
+    }
+    EXPECT_GE(s.verdict.margin, 0.0);
+    margins.push_back(s.verdict.margin);
+    prev = sol.selected;
+    have = true;
+    was_stable = s.verdict.stability == Stability::STABLE;
+  }
+  EXPECT_EQ(margins[4], 0.0);  // on the axis: one of a circle, stable modulo the rotation
+  EXPECT_NEAR(margins[3] / margins[2], 0.25, 0.05);  // y = 0.005 against 0.01: quadratic
+  EXPECT_NEAR(margins[5] / margins[6], 0.25, 0.05);
+  std::printf("[ search   ] past the symmetric pose: margins %.2e %.2e %.2e %.2e %.2e\n", margins[2], margins[3],
+              margins[4], margins[5], margins[6]);
+  (void)A;
+}
+
+TEST(ClampedSearch, TheFirstPoseNextToTheStraightRodIsAStableEquilibrium) {
+  // The issue: the first pose (0.99, 0.01, 0) L from the straight rod was NO_EQUILIBRIUM though stable equilibria
+  // exist. A tip closer than L always has a stable (or neutrally stable) equilibrium: the answer is one.
+  const Rod rod = steelRod();
+  const double L = rod.length;
+  const Pose tip{Vec3(0.99 * L, 0.01 * L, 0.0), Quat::Identity()};
+  ClampedSolution sol = solveClampedPose(rod, tip);
+  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+  ASSERT_TRUE(sol.ok()) << sol.message << " / " << s.note;
+  EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.verdict.note;
+  EXPECT_LT(sol.selected.residual, 1e-9);
+  int stable = 0;
+  for (const ClampedEquilibrium& e : sol.others)
+    stable += clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE;
+  EXPECT_GE(stable, 1) << "the others hold the rest of the stable ones";
+}
+
+TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {
+  // A chart of the steel rod (d = 2 mm) whose parts about 0.78 L apart along it come 1.76 mm close: the node's
+  // adaptive samples (chord deviation 0.01 d) miss it point by point (2.0 mm); curveSelfContact finds it, and its
+  // distance agrees with a dense brute force over the chart (every pair more than pi d/2 apart, refined locally).
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length, d = 2e-3;
+  const ClampedRod c = clampedRod(rod, Vec3(9.199, 0.594, -1.186) * (A / (L * L)), Vec3(-0.189, -0.075, 6.138) * (A / L));
+  ASSERT_TRUE(c.ok);
+  std::vector<CenterlineSample> smp;
+  sampleClamped(c, clampedSampleCount(c, 0.01 * d, 8, 5000), &smp);
+  std::vector<double> s;
+  std::vector<Vec3> r;
+  for (const CenterlineSample& p : smp) {
+    s.push_back(p.s);
+    r.push_back(p.position);
+  }
+  const double kappa = clampedMaxCurvature(c);
+  const SelfContact curve = curveSelfContact(s, r, d, kappa, [&](double at) { return clampedPose(c, at).position; });
+  // Dense check: 6000 points, every admissible pair, then the best pair on a 200 x 200 grid of +-1 spacing.
+  const int N = 6000;
+  std::vector<Vec3> p(N + 1);
+  for (int i = 0; i <= N; ++i) p[i] = clampedPose(c, L * i / N).position;
+  const double sep = 0.5 * 3.14159265358979323846 * d, h = L / N;
+  double best = 1e9;
+  int bi = 0, bj = 0;
+  for (int i = 0; i <= N; ++i)
+    for (int j = i + static_cast<int>(std::ceil(sep / h)); j <= N; ++j) {
+      const double dd = (p[i] - p[j]).squaredNorm();
+      if (dd < best) best = dd, bi = i, bj = j;
+    }
+  best = std::sqrt(best);
+  for (int a = -100; a <= 100; ++a)
+    for (int b = -100; b <= 100; ++b) {
+      const double sa = (bi + a / 100.0) * h, sb = (bj + b / 100.0) * h;
+      if (sb - sa < sep || sa < 0.0 || sb > L) continue;
+      best = std::min(best, (clampedPose(c, sa).position - clampedPose(c, sb).position).norm());
+    }
+  std::printf("[ search   ] self-contact: dense %.4f mm at s = %.3f L, %.3f L; curve %.4f mm; %zu samples point-wise "
+              "%.4f mm\n", best * 1e3, bi * h / L, bj * h / L, curve.distance * 1e3, s.size(),
+              sampledSelfContact(s, r, d, kappa).distance * 1e3);
+  ASSERT_LT(best, d);
+  EXPECT_GT((bj - bi) * h, 0.5 * L);
+  EXPECT_TRUE(curve.contact);
+  EXPECT_TRUE(curve.applies);
+  EXPECT_NEAR(curve.distance, best, 1e-6 * L);
+}
+
+}  // namespace
+}  // namespace helix_rod
