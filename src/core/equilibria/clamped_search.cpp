@@ -52,14 +52,7 @@ double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// Rotation vector of a unit quaternion (shortest) [rad].
-Vec3 rotationVector(const Quat& q0) {
-  Quat q = q0;
-  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-  const double s = q.vec().norm();
-  if (s == 0.0) return Vec3::Zero();
-  return (2.0 * std::atan2(s, q.w()) / s) * q.vec();
-}
+using clamped_internal::rotationVector;
 
 /// (y, z) of v turned by angle a about x.
 inline void turn(double a, double* y, double* z) {
@@ -154,6 +147,29 @@ std::vector<double> loadMirrors(const Vec3& F, const Vec3& M) {
   }
   return out;
 }
+
+/// The starts one search has tried and the distinct solutions it has found (scaled unknowns of size N).
+template <int N>
+struct Basins {
+  using Vec = Eigen::Matrix<double, N, 1>;
+  std::vector<Vec> starts, found;
+  /// Newton (@p solve, in place) from x unless x lies within @p radius (@p dist) of an earlier start or solution (the
+  /// same basin); a converged solution distinct (1e-6, scaled) from those found is kept.
+  template <class Dist, class Solve>
+  void tryStart(Vec x, double radius, Dist dist, Solve solve) {
+    for (const Vec& s : starts)
+      if (dist(s, x) < radius) return;
+    for (const Vec& s : found)
+      if (dist(s, x) < radius) return;
+    starts.push_back(x);
+    if (!solve(&x)) return;
+    for (const Vec& s : found) {
+      const double sc = 1.0 + std::max(s.template lpNorm<Eigen::Infinity>(), x.template lpNorm<Eigen::Infinity>());
+      if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
+    }
+    found.push_back(x);
+  }
+};
 
 /// Below this (|r_yz|/L and |q_yz|; dead load: the lateral parts) a target counts as beside a symmetric one.
 constexpr double kNearAxis = 0.05;
@@ -254,33 +270,39 @@ Quat canonical(const Quat& q0) {
   return q;
 }
 
-/// Gauge angle of a held-tip key: gauge 0 turns r_yz onto +y, gauge 1 turns q_yz onto +y.
-double poseGauge(const Vec3& r, const Quat& q, int gauge) {
-  return gauge == 0 ? std::atan2(r.z(), r.y()) : std::atan2(q.z(), q.y());
+/// Gauge angle of a key made of two vectors that turn with the rotation about x: gauge 0 turns the yz part of
+/// @p u onto +y, gauge 1 that of @p v (held tip: r and the quaternion's vector part; dead load: n and m(L)).
+double gaugeAngle(const Vec3& u, const Vec3& v, int gauge) {
+  const Vec3& w = gauge == 0 ? u : v;
+  return std::atan2(w.z(), w.y());
 }
+
+/// u and v turned by -a about x.
+void unturn(double a, Vec3* u, Vec3* v) {
+  turn(-a, &u->y(), &u->z());
+  turn(-a, &v->y(), &v->z());
+}
+
+/// Held-tip gauge: r/L and the vector part of q (w >= 0).
+double poseGauge(const Vec3& r, const Quat& q, int gauge) { return gaugeAngle(r, q.vec(), gauge); }
 
 /// Held-tip key (r/L, q) turned by -a about x; q as given (sign included).
-KdTree<7>::Point poseKey(const Vec3& r, const Quat& q, double a) {
-  double ry = r.y(), rz = r.z(), qy = q.y(), qz = q.z();
-  turn(-a, &ry, &rz);
-  turn(-a, &qy, &qz);
-  return {{static_cast<float>(r.x()), static_cast<float>(ry), static_cast<float>(rz), static_cast<float>(q.w()),
-           static_cast<float>(q.x()), static_cast<float>(qy), static_cast<float>(qz)}};
+KdTree<7>::Point poseKey(Vec3 r, const Quat& q, double a) {
+  Vec3 qv = q.vec();
+  unturn(a, &r, &qv);
+  return {{static_cast<float>(r.x()), static_cast<float>(r.y()), static_cast<float>(r.z()), static_cast<float>(q.w()),
+           static_cast<float>(qv.x()), static_cast<float>(qv.y()), static_cast<float>(qv.z())}};
 }
 
-/// Gauge angle of a dead-load key: gauge 0 turns n_yz onto +y, gauge 1 turns m(L)_yz onto +y.
-double loadGauge(const Vec3& n, const Vec3& mL, int gauge) {
-  return gauge == 0 ? std::atan2(n.z(), n.y()) : std::atan2(mL.z(), mL.y());
-}
+/// Dead-load gauge: n and m(L) (scaled).
+double loadGauge(const Vec3& n, const Vec3& mL, int gauge) { return gaugeAngle(n, mL, gauge); }
 
 /// Dead-load key (n / kDeadForceScale, m(L)) turned by -a about x (scaled).
-KdTree<6>::Point loadKey(const Vec3& n, const Vec3& mL, double a) {
-  double ny = n.y(), nz = n.z(), my = mL.y(), mz = mL.z();
-  turn(-a, &ny, &nz);
-  turn(-a, &my, &mz);
-  const double s = 1.0 / kDeadForceScale;
-  return {{static_cast<float>(n.x() * s), static_cast<float>(ny * s), static_cast<float>(nz * s),
-           static_cast<float>(mL.x()), static_cast<float>(my), static_cast<float>(mz)}};
+KdTree<6>::Point loadKey(Vec3 n, Vec3 mL, double a) {
+  unturn(a, &n, &mL);
+  n /= kDeadForceScale;
+  return {{static_cast<float>(n.x()), static_cast<float>(n.y()), static_cast<float>(n.z()), static_cast<float>(mL.x()),
+           static_cast<float>(mL.y()), static_cast<float>(mL.z())}};
 }
 
 // --- The atlas ---------------------------------------------------------------------------------------------
@@ -456,6 +478,15 @@ Vec6 drawInCell(const Node& n, const Lattice& lat, std::mt19937* rng) {
   return x;
 }
 
+/// The cells a flood looked at (its stable nodes and their neighbours, in the box) and whether each is stable.
+void cellsOf(const Flood& f, const Lattice& lat, std::vector<Node>* cells, std::vector<char>* stable) {
+  for (const auto& kv : f.seen)
+    if (inBox(nodeWrench(kv.first, lat))) {
+      cells->push_back(kv.first);
+      stable->push_back(kv.second);
+    }
+}
+
 std::shared_ptr<Atlas> buildAtlas(double ratio) {
   const auto t0 = std::chrono::steady_clock::now();
   auto atlas = std::make_shared<Atlas>();
@@ -467,11 +498,7 @@ std::shared_ptr<Atlas> buildAtlas(double ratio) {
   const Flood held = floodFill(unit, held_lat, StabilityBoundary::BOTH_CLAMPED, seedsNearZero(), &evals);
   std::vector<Node> cells;
   std::vector<char> cell_stable;
-  for (const auto& kv : held.seen)
-    if (inBox(nodeWrench(kv.first, held_lat))) {
-      cells.push_back(kv.first);
-      cell_stable.push_back(kv.second);
-    }
+  cellsOf(held, held_lat, &cells, &cell_stable);
   if (!held.core.empty()) {
     // Half uniform over the stable cells, half over all cells by image volume (capped at its 99th percentile).
     std::vector<double> w(cells.size());
@@ -512,11 +539,7 @@ std::shared_ptr<Atlas> buildAtlas(double ratio) {
   if (!dead.core.empty()) {
     std::vector<Node> dcells;
     std::vector<char> dstable;
-    for (const auto& kv : dead.seen)
-      if (inBox(nodeWrench(kv.first, dead_lat))) {
-        dcells.push_back(kv.first);
-        dstable.push_back(kv.second);
-      }
+    cellsOf(dead, dead_lat, &dcells, &dstable);
     std::uniform_int_distribution<std::size_t> any_core(0, dead.core.size() - 1), any_cell(0, dcells.size() - 1);
     atlas->dead.reserve(kDeadSamples + dead.core.size());
     for (const Node& n : dead.core) atlas->dead.push_back(Sample{toFloat(nodeWrench(n, dead_lat)), true});
@@ -712,21 +735,14 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   }
   // Samples of filled cells first, then the others, each by distance.
   std::stable_partition(nn.begin(), nn.end(), [&](const auto& v) { return atlas->held[v.second].stable_cell; });
-  std::vector<Vec6> starts, found;
-  auto tryStart = [&](Vec6 x) {
-    for (const Vec6& s : starts)
-      if (basinDistance(s, x) < kBasinRadius) return;
-    for (const Vec6& s : found)
-      if (basinDistance(s, x) < kBasinRadius) return;
-    starts.push_back(x);
-    ++res.starts;
-    if (!clamped_internal::newtonPose(rod, target, res.symmetric, &x, opt.max_iterations, &res.evaluations)) return;
-    for (const Vec6& s : found) {
-      const double sc = 1.0 + std::max(s.lpNorm<Eigen::Infinity>(), x.lpNorm<Eigen::Infinity>());
-      if ((s - x).lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
-    }
-    found.push_back(x);
+  Basins<6> basins;
+  auto tryStart = [&](const Vec6& x) {
+    basins.tryStart(x, kBasinRadius, basinDistance, [&](Vec6* y) {
+      ++res.starts;
+      return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, &res.evaluations);
+    });
   };
+  const std::vector<Vec6>& found = basins.found;
   for (const auto& v : nn) {
     if (res.starts >= opt.max_starts) break;
     tryStart(turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]));
@@ -784,22 +800,16 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   const double a = loadGauge(F, M, g);
   std::vector<KdTree<6>::Neighbour> nn;
   atlas->dead_tree[g].knn(loadKey(F, M, a), std::max(1, opt.neighbours / 2), &nn);
-  std::vector<Vec3> starts, found;
-  auto tryStart = [&](Vec3 x) {
-    for (const Vec3& s : starts)
-      if ((s - x).norm() < kWrenchBasinRadius) return;
-    for (const Vec3& s : found)
-      if ((s - x).norm() < kWrenchBasinRadius) return;
-    starts.push_back(x);
-    ++res.starts;
-    if (!clamped_internal::newtonWrench(rod, force, torque, res.symmetric, &x, opt.max_iterations, &res.evaluations))
-      return;
-    for (const Vec3& s : found) {
-      const double sc = 1.0 + std::max(s.lpNorm<Eigen::Infinity>(), x.lpNorm<Eigen::Infinity>());
-      if ((s - x).lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
-    }
-    found.push_back(x);
+  Basins<3> basins;
+  auto tryStart = [&](const Vec3& x) {
+    basins.tryStart(x, kWrenchBasinRadius, [](const Vec3& p, const Vec3& q) { return (p - q).norm(); },
+                    [&](Vec3* y) {
+                      ++res.starts;
+                      return clamped_internal::newtonWrench(rod, force, torque, res.symmetric, y, opt.max_iterations,
+                                                            &res.evaluations);
+                    });
   };
+  const std::vector<Vec3>& found = basins.found;
   for (const auto& v : nn) {
     if (res.starts >= opt.max_starts_wrench) break;
     const Sample& smp = atlas->dead[v.second];

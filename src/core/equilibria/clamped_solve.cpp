@@ -950,6 +950,8 @@ ClampedEquilibrium equilibriumAt(const PathProblem<N>& P, const VecN<N>& x, Resi
 
 }  // namespace
 
+Vec3 rotationVector(const Quat& q) { return helix_rod::rotationVector(q); }
+
 bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int max_it, long* evals) {
   const PoseProblem P = fixedPose(rod, tip, symmetric);
   const bool ok = newtonAt<6>(P, x, max_it);
