@@ -1,10 +1,15 @@
 // The completeness of the search for every equilibrium of a clamped rod (clamped_search.h, issue 15) against an
 // independent multi-start of the shooting reference, on hard held-tip poses and dead loads of the issue's steel rod;
 // and its cost. Writes a markdown report (docs/clamped.md quotes it):
-//   search_coverage [--starts 200] [--quick] [--out docs/data]
+//   search_coverage [--starts 200] [--quick] [--random 200] [--out docs/data]
+// --random N: also N random stable equilibria of each kind (base wrenches drawn in the box, kept when STABLE), their
+// own tip pose / tip load solved: is the known equilibrium in the answer? And the cost of every query (median of 3:
+// the search alone, the solve with its search, the continuation alone as the same run's baseline).
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 
@@ -13,14 +18,90 @@
 using namespace helix_rod;
 using namespace helix_rod::search_reference;
 
+namespace {
+
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string loadAverage() {
+  std::ifstream f("/proc/loadavg");
+  std::string a, b, c;
+  f >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+/// Median wall time [s] of @p reps calls of f.
+template <class F>
+double median(int reps, F f) {
+  std::vector<double> t;
+  for (int i = 0; i < reps; ++i) {
+    const double t0 = now();
+    f();
+    t.push_back(now() - t0);
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+/// Recall on random stable equilibria: base wrenches drawn in the box (held: n up to 60 per component or a tension
+/// up to 200 with a twist up to 25, m up to 12; cantilever: n up to 40, m up to 8, or the same tension), kept when
+/// the verdict along the chart is STABLE; their own target solved with the search: is the known one in the answer?
+void randomRecall(const Rod& rod, int n, bool held, std::ostringstream* md) {
+  const double A = rod.stiffness.A, L = rod.length;
+  std::mt19937 g(held ? 11u : 12u);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int tried = 0, hit = 0;
+  double t_total = 0.0;
+  std::vector<double> times;
+  while (tried < n) {
+    const double fb = held ? 60.0 : 40.0, mb = held ? 12.0 : 8.0;
+    Eigen::Matrix<double, 6, 1> x;
+    x << fb * u(g), fb * u(g), fb * u(g), mb * u(g), mb * u(g), mb * u(g);
+    if (u(g) > 0.5) {
+      x[0] = 100.0 + 100.0 * u(g);
+      x[3] = 25.0 * u(g);
+    }
+    if (x.head<3>().norm() > kSearchForceBox || x.tail<3>().norm() > kSearchMomentBox) continue;
+    const ClampedRod c = clampedRod(rod, x.head<3>() * (A / (L * L)), x.tail<3>() * (A / L));
+    if (!c.ok) continue;
+    const ClampedEquilibrium e = clampedEquilibrium(c);
+    if (clampedStability(rod, e, clampedBoundary(held)).stability != Stability::STABLE) continue;
+    ++tried;
+    const double t0 = now();
+    const ClampedSolution sol = held ? solveClampedPose(rod, e.tip_pose) : solveClampedWrench(rod, e.base_force, e.tip_moment);
+    times.push_back(now() - t0);
+    t_total += times.back();
+    bool found = false;
+    std::vector<const ClampedEquilibrium*> all;
+    if (sol.ok()) all.push_back(&sol.selected);
+    for (const ClampedEquilibrium& o : sol.others) all.push_back(&o);
+    for (const ClampedEquilibrium* f : all) {
+      Eigen::Matrix<double, 6, 1> y;
+      y << f->base_force * (L * L / A), f->base_moment * (L / A);
+      found = found || (y - x).norm() <= 1e-5 * (1.0 + x.norm());
+    }
+    hit += found;
+  }
+  std::sort(times.begin(), times.end());
+  *md << "| random stable " << (held ? "held-tip" : "dead-load") << " equilibria | " << tried << " | " << hit << " ("
+      << 100.0 * hit / std::max(1, tried) << " %) | " << times[times.size() / 2] * 1e3 << " | "
+      << times[times.size() * 9 / 10] * 1e3 << " |\n";
+  std::printf("random stable %s: %d of %d found (median %.2f ms)\n", held ? "held" : "dead", hit, tried,
+              times[times.size() / 2] * 1e3);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  int starts = 200;
+  int starts = 200, random = 0;
   bool quick = false;
   std::string out;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--starts") && i + 1 < argc) starts = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    else if (!std::strcmp(argv[i], "--random") && i + 1 < argc) random = std::atoi(argv[++i]);
   }
   if (quick) starts = std::min(starts, 40);
   const Rod rod = steelRod();
@@ -55,6 +136,30 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
   md << "| **total** | | **" << tb_ << "** | **" << tr << "** | **" << tp << "** | | |\n";
+  // Cost per query, medians of 3 (the atlas is built): the search alone, the solve with its search (find_others, the
+  // service's call), the continuation alone (find_others false: the node's warm path, here cold) as the baseline.
+  md << "\nCost per query (median of 3; load average " << loadAverage() << " on 2 shared cores):\n\n";
+  md << "| target | search alone [ms] | solve with search [ms] | continuation alone [ms] | search / continuation |\n";
+  md << "|---|---|---|---|---|\n";
+  ClampedOptions none;
+  none.find_others = false;
+  for (const Target& t : targets) {
+    const double A = rod.stiffness.A, L = rod.length;
+    const Vec3 F = t.force * (A / (L * L)), M = t.torque * (A / L);
+    const Pose tip{t.tip.position * L, t.tip.orientation};
+    const double ts = median(3, [&] { t.held ? searchClampedPose(rod, tip) : searchClampedWrench(rod, F, M); });
+    const double tf = median(3, [&] { t.held ? solveClampedPose(rod, tip) : solveClampedWrench(rod, F, M); });
+    const double tc =
+        median(3, [&] { t.held ? solveClampedPose(rod, tip, none) : solveClampedWrench(rod, F, M, none); });
+    md << "| " << (t.held ? "pose " : "load ") << t.name << " | " << ts * 1e3 << " | " << tf * 1e3 << " | "
+       << tc * 1e3 << " | " << ts / tc << " |\n";
+  }
+  if (random > 0) {
+    md << "\n| known stable equilibria | count | found | median query [ms] | 90th percentile [ms] |\n|---|---|---|---|---|\n";
+    randomRecall(rod, random, true, &md);
+    randomRecall(rod, random, false, &md);
+  }
+  md << "\nMeasured " << loadAverage() << " (load average at the end).\n";
   std::printf("total stable: both %d, reference only %d, product only %d\n", tb_, tr, tp);
   if (!out.empty()) {
     std::ofstream f(out + "/search_coverage.md");

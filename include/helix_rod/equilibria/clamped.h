@@ -212,10 +212,10 @@ ClampedEquilibrium clampedEquilibrium(const ClampedRod& c);
  * otherwise it is quartered. When the step falls below min_step the path has reached a fold (the quasi-static rod
  * snaps there): NO_EQUILIBRIUM, with lambda and the reason.
  *
- * Others (find_others): damped Newton at the full load from: m(0) = 0 (the naive start), the straight rod's
- * moment M + L x X F, the base moment of every helix of solveWrench(F, M) clamped at its base pose, and that
- * moment plus +-2 pi A/L about y and z (one more loop) and about x (one more twist); converged solutions distinct
- * (|dm(0)| L/A > 1e-6) from the selected one and from each other.
+ * Others (find_others): the search of clamped_search.h (opt.search), then damped Newton at the full load from:
+ * m(0) = 0 (the naive start), the straight rod's moment M + L x X F, the base moment of every helix of
+ * solveWrench(F, M) clamped at its base pose, and that moment plus +-2 pi A/L about y and z (one more loop) and about
+ * x (one more twist); converged solutions distinct (|dm(0)| L/A > 1e-6) from the selected one and from each other.
  *
  * INVALID_INPUT for NaN/Inf, an invalid rod, or loads beyond |F| L^2/A <= 1e8, |M| L/A <= 1e6.
  */
@@ -225,7 +225,9 @@ ClampedSolution solveClampedWrench(const Rod& rod, const Vec3& force, const Vec3
 /**
  * @brief CLAMPED_WRENCH, warm: from @p previous (an equilibrium under its own tip load, previous.base_force and
  * previous.tip_moment) along the straight load path to (@p force, @p torque), with previous.jacobian as the first
- * Jacobian. What a node calls for each new wrench (quasi-static loading).
+ * Jacobian. What a node calls for each new wrench (quasi-static loading). From one of a circle of equilibria (an
+ * exactly axial load) to a load that is not axial: the equilibrium nearest in base wrench that the search finds
+ * under the new load (the continuation has no direction there), said in the message.
  */
 ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& previous, const Vec3& force,
                                       const Vec3& torque, const ClampedOptions& opt = ClampedOptions());
@@ -250,15 +252,16 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
  *
  * A tip farther than L from the base: INVALID_INPUT with that reason. At distance L (to 1e-12): only the straight
  * rod along x fits, with an orientation that is a pure twist about x (else INVALID_INPUT); it gets the zero-force
- * answer n = 0, m(0) = (C phi/L) x, saying so (the axial force is indeterminate). Others (find_others): damped
- * Newton at the target from the buckling modes 1 and 2 in 4 directions and both signs, the linear answer with
- * axial forces -20, 0, 20 A/L^2, and the selected base moment plus one loop about y and z; distinct ones kept.
+ * answer n = 0, m(0) = (C phi/L) x, saying so (the axial force is indeterminate). Others (find_others):
+ * the search of clamped_search.h (opt.search); distinct ones kept.
  */
 ClampedSolution solveClampedPose(const Rod& rod, const Pose& tip, const ClampedOptions& opt = ClampedOptions());
 
 /**
  * @brief CLAMPED_POSE, warm: from @p previous (an equilibrium whose tip is at previous.tip_pose) along the straight
- * path (linear, slerp) to @p tip. A previous straight zero-force answer (degenerate) starts cold.
+ * path (linear, slerp) to @p tip. A previous straight zero-force answer (degenerate) starts cold. From one of a
+ * circle of equilibria (a pose on the x axis with a pure twist) to a pose that is not symmetric: the equilibrium
+ * nearest in base wrench that the search finds at the new pose (the rod keeps its bulge), said in the message.
  */
 ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& previous, const Pose& tip,
                                     const ClampedOptions& opt = ClampedOptions());

@@ -19,18 +19,19 @@
  * chosen vector of the tip's data onto +y), so a query is rotated into the same gauge and its starts rotated back.
  *
  * Where: the stable equilibria (no conjugate point in (0, L]) fill a small part of the box (about 1 in 4000
- * uniform samples of it), so the atlas is built where they are. A lattice in the slice (steps 8 A/L^2 in force, 2
- * A/L in moment) is flood-filled from a few small loads: a node is kept while det J(s) = det d(pose at s)/d(base
- * wrench) keeps the sign it has on stable equilibria at s = L/2 and s = L (forward differences of the chart). Along
- * a path of base wrenches the Morse index changes only where det J(L) = 0, so the filled set is the stable one (a
- * superset: index-2 regions whose two conjugate points lie close together can be reached). The same lattice is
- * filled for the cantilever (the dead-load fold det d(m(L) - dphi x m(L)/2)/d m(0) of the semi-tangential tip
- * moment, on nodes that pass the held test: a cantilever stable under its dead load is stable held at its tip).
+ * uniform samples of it), so the atlas is built where they are. A lattice in the slice (held tip: steps 12 A/L^2 in
+ * force, 3 A/L in moment, offset by half a step so that no node is straight) is flood-filled, level by level on a
+ * few threads, from the nodes around the unloaded rod with the exact verdict (stability.h, horizon 1): along a
+ * path of base wrenches the Morse index changes only where det J(L) = 0, and the stable set is (measured) connected
+ * on the lattice, so the fill finds it whole. (Cheaper sign tests of det J(s) at a few s leak: twisted rods carry
+ * their conjugate points in close pairs.) The dead load has its own fill (steps 8 and 2, the cantilever verdict),
+ * seeded there and at the held-stable nodes (a cantilever stable under its dead load is stable held at its tip).
  *
- * Samples: held tip, half uniform over the cells of the filled nodes, half over those cells and their
- * neighbours with a density proportional to the cell's image volume in pose space (|det J(L)| from the node's
- * Jacobian, capped at its 99th percentile), so that every sheet of the chart covers pose space about evenly; dead
- * load, uniform over the cantilever cells (three quarters) and their neighbours. Each sample is keyed twice: held,
+ * Samples: held tip, the filled nodes, then half uniform over their cells, half over those cells and their
+ * neighbours with a density proportional to the cell's image volume in pose space (|det J(L)| at the node by forward
+ * differences, times the slice's normal part of the orbit over the orbit's speed in pose space, capped at its 99th
+ * percentile), so that every sheet of the chart covers pose space about evenly; dead load, the cantilever nodes and
+ * cells (three quarters) and their neighbours, plus every held sample. Each sample is keyed twice: held,
  * (r(L)/L, q) with q the tip quaternion (w >= 0) in the gauge of r_yz and in the gauge of q_yz; dead load,
  * (n L^2/A / 2, m(L) L/A) in the gauge of n_yz and of m(L)_yz. A query uses the gauge whose vector is the larger
  * for it (where both are small the target is nearly symmetric and every gauge gives nearly the same key), and a
@@ -42,9 +43,18 @@
  * start rotated from its gauge into the target's; a start within a short distance (n L^2/A / 8 and m(0) L/A, 0.75)
  * of an earlier start or solution is skipped (the same basin); Newton on the closed form (clamped.h's solver:
  * Broyden updates with forward-difference restarts) at the target from each, up to max_starts runs; converged
- * solutions distinct to 1e-6 (scaled) are returned. A target with a continuous symmetry (tip on the x axis with a
- * pure twist; an exactly axial dead force and moment) has circles of solutions: Newton takes minimum-norm steps
- * and fixes the gauge m(0).y = 0, m(0).z >= 0, so each circle is returned once.
+ * solutions distinct to 1e-6 (scaled) are returned. A dead-load start takes the sample's tip tangent t and makes
+ * m(0) consistent with the rod's first integrals under the target load (m(0).F = M.F, m(0).x = M.t, |m(0)|^2 = |M|^2
+ * + 2 (F.t - F.x), scaled; the sign nearer the sample's). Then the target's symmetries: every solution's mirror
+ * image in a plane through x that leaves the target in place (a reflection S maps the base wrench (n, m(0)) to
+ * (S n, -S m(0)), m a pseudo-vector, and the tip pose (r, Q) to (S r, S Q S)) starts Newton too. A target with a
+ * continuous symmetry (tip on the x axis with a pure twist; an exactly axial dead force and moment) has circles of
+ * solutions: Newton takes minimum-norm steps and fixes the gauge m(0).y = 0, m(0).z >= 0, so each circle is
+ * returned once. A target beside one (|r_yz|/L and |q_yz| below 0.05; a nearly axial load) has its solutions near
+ * the circles of the symmetric one, where Newton meets a nearly singular Jacobian: the symmetric target is searched,
+ * each circle sampled at 36 turns, each point brought onto the residual's valley by two Gauss-Newton steps across
+ * the circle (without its smallest singular direction), and every sign change of the residual's component along
+ * the smallest left singular vector around the circle starts Newton at the target.
  */
 #pragma once
 

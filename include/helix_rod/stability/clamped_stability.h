@@ -34,7 +34,11 @@ StateEvaluator clampedEvaluator(const ClampedRod& c);
 /**
  * @brief The stability of clamped equilibrium @p eq for the boundary kind @p boundary (see clampedBoundary), tested
  * along its closed form. UNKNOWN with the reason when @p eq is not an equilibrium (status NO_EQUILIBRIUM /
- * INVALID_INPUT) or its chart is not valid.
+ * INVALID_INPUT) or its chart is not valid. One of a circle of equilibria (its target invariant under rotations
+ * about x, to 1e-9; docs/stability_of_equilibria.md §2b) is decided with the turn's zero mode removed: a conjugate
+ * point before (1 - 1e-6) L is an instability; else STABLE modulo the rotation (margin 0, conjugate point 1, a note)
+ * when the turn is the only null direction of the boundary residual's Jacobian, UNSTABLE (neutral, margin 0)
+ * otherwise.
  */
 StabilityVerdict clampedStability(const Rod& rod, const ClampedEquilibrium& eq, StabilityBoundary boundary,
                                   const StabilityOptions& opt = StabilityOptions());
@@ -101,9 +105,11 @@ struct SnapResult {
  * typically leads back to the start (inside its basin), larger ones over the saddle. Not dynamics: which stable
  * equilibrium a real rod reaches after the snap depends on its inertia and damping; this one is the nearest along
  * the mode. When the re-solves reach only unstable equilibria (a start of Morse index >= 2), the one of lowest
- * potential below the start's is snapped from in turn (at most 3 snaps: down the energy landscape).
- * ok = false with the reason when no amplitude gives a stable equilibrium, or the input is not usable
- * (start not an equilibrium, mode not found). The caller continues from the result to its target load (clamped.h).
+ * potential below the start's is snapped from in turn (at most 3 snaps: down the energy landscape). When nothing
+ * stable is reached along the mode (or there is no mode), the stable equilibrium nearest in base wrench (scaled)
+ * among those the search (clamped_search.h) finds at the start's own load / tip pose (amplitude = that distance).
+ * ok = false with the reason when neither gives a stable equilibrium, or the input is not usable (start not an
+ * equilibrium). The caller continues from the result to its target load (clamped.h).
  */
 SnapResult snapClamped(const Rod& rod, const ClampedEquilibrium& start, StabilityBoundary boundary,
                        const CriticalMode& mode, const SnapOptions& opt = SnapOptions());
@@ -134,11 +140,14 @@ struct SettledRod {
  * service's CLAMPED_WRENCH / CLAMPED_POSE alike. @p sol is the continuation's result towards @p target. The followed
  * equilibrium (sol->selected, or sol->last at a fold) is tested; when it is STABLE (and no fold), nothing changes.
  * Otherwise the rod snaps: snapClamped along the critical mode of that equilibrium; at a fold the rest of the path
- * from the equilibrium it snapped to (continueClamped*). When that fails (near a neutral point the perturbation may
- * not get across), the fallback: the equilibria a cold solve with the multi-start search finds at the target, the
- * STABLE one of lowest potential (elastic energy, minus F . r(L) for a cantilever). On a snap, sol->selected and
- * sol->status are replaced. @p was_stable (the followed equilibrium was STABLE at the previous load) words the note
- * ("lost stability" rather than "is unstable"). Nothing stable found: sol unchanged, the note says why.
+ * from the equilibrium it snapped to (continueClamped*). When that fails, the fallback: of the equilibria the search
+ * (clamped_search.h) finds at the target, the STABLE one nearest in base wrench to where the rod was (the one it
+ * snapped to at the fold, else the one left behind). With no quasi-static path at all (sol not ok and no `last`:
+ * nothing to continue from the unloaded or straight rod), the STABLE one of least potential (elastic energy, minus
+ * F . r(L) for a cantilever) that the search finds at the target, said in the note (snapped stays false). On a
+ * snap, sol->selected and sol->status are replaced. @p was_stable (the followed equilibrium was STABLE at the
+ * previous load) words the note ("lost stability" rather than "is unstable"). Nothing stable found: sol unchanged,
+ * the note says why.
  */
 SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarget& target, bool was_stable = false);
 
