@@ -12,6 +12,7 @@ set(HELIX_ROD_CORE_SOURCES
   src/core/util.cpp
   src/core/equilibria/clamped_chart.cpp
   src/core/equilibria/clamped_jacobian.cpp
+  src/core/equilibria/clamped_search.cpp
   src/core/equilibria/clamped_solve.cpp
   src/core/equilibria/clamped_summary.cpp
   src/core/equilibria/continuation.cpp
@@ -41,6 +42,7 @@ set(HELIX_ROD_CORE_SOURCES
 set(HELIX_ROD_REFERENCE_SOURCES
   src/core/reference/cosserat.cpp
   src/core/reference/discrete_rod.cpp
+  src/core/reference/multistart.cpp
   src/core/reference/shooting.cpp)
 
 # The planning room (issue 18: preview, planner, gravity): the library helix_rod_manipulation, the only one that

@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "helix_rod/equilibria/clamped.h"
+#include "clamped_newton.h"
+#include "helix_rod/equilibria/clamped_search.h"
 
 #include "clamped_jacobian.h"
 
@@ -148,6 +150,13 @@ struct WrenchProblem : PathProblem<3> {
     Vec3 F, M;
     load(t, &F, &M);
     return 32.0 * kEps * (x.lpNorm<Eigen::Infinity>() + M.norm() * L / A + F.norm() * L * L / A) + 1e-300;
+  }
+  /// An exactly axial load (symmetric): rotate m(0) about x to m(0).y = 0, m(0).z >= 0.
+  void gauge(VecN<3>* x) const override {
+    const double my = (*x)[1], mz = (*x)[2];
+    if (my == 0.0 && mz >= 0.0) return;
+    (*x)[1] = 0.0;
+    (*x)[2] = std::hypot(my, mz);
   }
 };
 
@@ -390,7 +399,14 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
   PathResult<N> out;
   Point<N> cur = p0;
   double t = 0.0, h = std::min(1.0, h0);
-  double det_sign = cur.J.determinant() >= 0.0 ? 1.0 : -1.0;
+  // The sign of det J is followed where it is determined: a forward-difference Jacobian is accurate to ~1e-7, so
+  // along the path, below a reciprocal condition of 1e-6 (beside a symmetric pose, where the margin falls like the
+  // offset squared), its sign is rounding and the last determined one is kept (a fold between is seen at the next
+  // determined point: det J changes sign across a fold, and only touches zero beside a symmetric pose). A start
+  // with no sign at all (rcond <= 1e-12: on a circle of solutions) takes it from the first determined point.
+  auto determined = [](const MatN<N>& J) { return Eigen::PartialPivLU<MatN<N>>(J).rcond() > 1e-6; };
+  double det_sign =
+      Eigen::PartialPivLU<MatN<N>>(cur.J).rcond() > 1e-12 ? (cur.J.determinant() >= 0.0 ? 1.0 : -1.0) : 0.0;
   int total = 0;
   while (t < 1.0) {
     if (++total > opt.max_steps) {
@@ -443,9 +459,13 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
           if (fdJacobian(P, q.x, tn, q.R, &Jf)) q.J = Jf;
           s = q.J.determinant() >= 0.0 ? 1.0 : -1.0;
         }
-        // A rank-deficient Jacobian (a symmetric problem's circle of solutions) has no sign to follow.
-        const bool degenerate = P.symmetric || !(Eigen::PartialPivLU<MatN<N>>(q.J).rcond() > 1e-12);
-        if (degenerate) s = det_sign;
+        // A rank-deficient Jacobian (a symmetric problem's circle of solutions, or det J within its rounding of 0)
+        // has no sign to follow.
+        const bool degenerate = P.symmetric || !determined(q.J);
+        if (degenerate || det_sign == 0.0) {
+          if (!degenerate) det_sign = s;
+          s = det_sign;
+        }
         if (s != det_sign) {
           if (smooth && h < 0.05) {
             out.note += (out.note.empty() ? "" : "; ") + std::string("passed a singular Jacobian (bifurcation) near t = ") +
@@ -590,11 +610,34 @@ std::string checkWrenchInput(const Rod& rod, const Vec3& F, const Vec3& M) {
   return "";
 }
 
-/// The search for other equilibria at the full load (clamped.h).
+/// Equilibria of an atlas search (clamped_search.h) not yet in @p found (scaled unknowns of size N) become others.
+template <int N>
+void addSearched(const ClampedSearchResult& r, const Rod& rod, std::vector<VecN<N>>* found, ClampedSolution* sol) {
+  const double A = rod.stiffness.A, L = rod.length;
+  for (const ClampedEquilibrium& e : r.equilibria) {
+    VecN<N> x;
+    if (N == 3)
+      x.template head<3>() = e.base_moment * (L / A);
+    else
+      x << e.base_force * (L * L / A), e.base_moment * (L / A);
+    bool dup = false;
+    for (const auto& f : *found) dup = dup || sameSolution<N>(f, x);
+    if (dup) continue;
+    found->push_back(x);
+    sol->others.push_back(e);
+  }
+  sol->evaluations += r.evaluations;
+}
+
+/// The search for other equilibria at the full load (clamped.h): the atlas search, then a few starts of the load's
+/// own (the helices of the same wrench, the straight rod's moment with one more loop or twist).
 void searchWrench(const WrenchProblem& P, const Vec3& F, const Vec3& M, const ClampedOptions& opt,
                   ClampedSolution* sol) {
   const Rod& rod = P.rod;
   const double A = rod.stiffness.A, L = rod.length;
+  std::vector<VecN<3>> found;
+  if (sol->selected.ok()) found.push_back(sol->selected.base_moment * (L / A));
+  addSearched<3>(searchClampedWrench(rod, F, M, opt.search), rod, &found, sol);
   std::vector<VecN<3>> starts;
   starts.push_back(VecN<3>::Zero());
   const VecN<3> straight = (M + Vec3(L, 0, 0).cross(F)) * (L / A);
@@ -604,8 +647,6 @@ void searchWrench(const WrenchProblem& P, const Vec3& F, const Vec3& M, const Cl
   // One more loop about y or z, one more twist about x, around the straight rod's moment.
   for (const Vec3& e : {Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1), Vec3(1, 0, 0), Vec3(-1, 0, 0)})
     starts.push_back(straight + 2.0 * kPi * e);
-  std::vector<VecN<3>> found;
-  if (sol->selected.ok()) found.push_back(sol->selected.base_moment * (L / A));
   collectOthers<3>(P, starts, opt, &found, sol, [&](const ClampedRod& c) { return wrenchResidual(c, F, M); });
 }
 
@@ -706,21 +747,16 @@ std::vector<VecN<6>> poseStarts(const PoseProblem& P, double t, bool search) {
   return s;
 }
 
+/// The search for other equilibria at the target (clamped.h): the atlas search (clamped_search.h).
 void searchPose(const PoseProblem& P, const Pose& tip, const ClampedOptions& opt, ClampedSolution* sol) {
   const double L = P.rod.length, A = P.rod.stiffness.A;
-  std::vector<VecN<6>> starts = poseStarts(P, 1.0, true);
   std::vector<VecN<6>> found;
   if (sol->selected.ok()) {
     VecN<6> xs;
     xs << sol->selected.base_force * (L * L / A), sol->selected.base_moment * (L / A);
     found.push_back(xs);
-    for (const Vec3& e : {Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)}) {
-      VecN<6> y = xs;
-      y.tail<3>() += 2.0 * kPi * e;
-      starts.push_back(y);
-    }
   }
-  collectOthers<6>(P, starts, opt, &found, sol, [&](const ClampedRod& c) { return poseResidual(c, tip); });
+  addSearched<6>(searchClampedPose(P.rod, tip, opt.search), P.rod, &found, sol);
 }
 
 std::string checkPoseInput(const Rod& rod, const Pose& tip) {
@@ -828,6 +864,57 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
 
 }  // namespace
 
+namespace {
+
+/// Whether @p e is one of a circle of equilibria at its own target (held: tip on the x axis with a pure twist;
+/// dead load: force and tip moment along x, to 1e-9) and not itself invariant (base wrench off the axis).
+bool onCircle(const ClampedEquilibrium& e, bool held) {
+  const double A = e.rod.rod.stiffness.A, L = e.rod.rod.length;
+  const Vec3 &n = e.base_force, &m0 = e.base_moment;
+  const double off = std::hypot(n.y(), n.z()) * L * L / A + std::hypot(m0.y(), m0.z()) * L / A;
+  if (!(off > 1e-9 * (1.0 + n.norm() * L * L / A + m0.norm() * L / A))) return false;
+  if (held) {
+    Quat q = e.tip_pose.orientation.normalized();
+    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+    return std::hypot(e.tip_pose.position.y(), e.tip_pose.position.z()) <= 1e-9 * L &&
+           std::hypot(q.y(), q.z()) <= 1e-9;
+  }
+  const double sc = n.norm() * L + e.tip_moment.norm() + 1e-300;
+  return std::hypot(n.y(), n.z()) * L <= 1e-9 * sc && std::hypot(e.tip_moment.y(), e.tip_moment.z()) <= 1e-9 * sc;
+}
+
+/// Leaving a circle of equilibria (the previous target symmetric, the new one not): a continuation has no direction
+/// there (the Jacobian is singular along the circle) and the circle breaks into a few equilibria; the rod keeps the
+/// one nearest to where it was, i.e. the equilibrium nearest in base wrench among those the search finds at the new
+/// target. False when the search finds none (then the plain continuation is tried).
+bool leaveCircle(const Rod& rod, const ClampedEquilibrium& previous, const ClampedSearchResult& r, bool held,
+                 const ClampedOptions& opt, ClampedSolution* sol) {
+  const double A = rod.stiffness.A, L = rod.length;
+  int best = -1;
+  double bd = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < r.equilibria.size(); ++i) {
+    const ClampedEquilibrium& e = r.equilibria[i];
+    const double d = std::hypot((e.base_force - previous.base_force).norm() * L * L / A,
+                                (e.base_moment - previous.base_moment).norm() * L / A);
+    if (d < bd) bd = d, best = static_cast<int>(i);
+  }
+  if (best < 0) return false;
+  sol->selected = r.equilibria[static_cast<std::size_t>(best)];
+  sol->status = sol->selected.status;
+  sol->message = "continued from a symmetric " + std::string(held ? "pose" : "load") + " (one of a circle of "
+                 "equilibria): the equilibrium nearest in base wrench (" + num(bd) + " scaled) of the " +
+                 std::to_string(r.equilibria.size()) + " the search finds at the new target";
+  sol->selected.message = sol->message;
+  if (opt.find_others)
+    for (std::size_t i = 0; i < r.equilibria.size(); ++i)
+      if (static_cast<int>(i) != best) sol->others.push_back(r.equilibria[i]);
+  sol->evaluations = r.evaluations;
+  sol->solve_time = r.seconds;
+  return true;
+}
+
+}  // namespace
+
 ClampedSolution solveClampedWrench(const Rod& rod, const Vec3& F, const Vec3& M, const ClampedOptions& opt) {
   const std::string bad = checkWrenchInput(rod, F, M);
   if (!bad.empty()) return invalid(bad);
@@ -842,6 +929,10 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
   const std::string bad = checkWrenchInput(rod, F, M);
   if (!bad.empty()) return invalid(bad);
   if (!previous.ok() || !previous.rod.ok) return solveClampedWrench(rod, F, M, opt);
+  if (!axisymmetricLoad(F, M) && onCircle(previous, false)) {
+    ClampedSolution sol;
+    if (leaveCircle(rod, previous, searchClampedWrench(rod, F, M, opt.search), false, opt, &sol)) return sol;
+  }
   const double A = rod.stiffness.A, L = rod.length;
   Point<3> start;
   start.x = previous.base_moment * (L / A);
@@ -911,6 +1002,10 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
   if (tip.position.norm() > L * (1.0 - 1e-12) || !previous.ok() || !previous.rod.ok ||
       previous.tip_pose.position.norm() >= L * (1.0 - 1e-12))
     return solveClampedPose(rod, tip, opt);
+  if (!axisymmetricTarget(tip) && onCircle(previous, true)) {
+    ClampedSolution sol;
+    if (leaveCircle(rod, previous, searchClampedPose(rod, tip, opt.search), true, opt, &sol)) return sol;
+  }
   Point<6> start;
   start.x << previous.base_force * (L * L / A), previous.base_moment * (L / A);
   PoseProblem P;
@@ -930,5 +1025,88 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
   }
   return runPose(rod, &start, previous.tip_pose, tip, opt);
 }
+
+// ------------------------------------------------------------------------------------------------------------
+// Newton at a fixed target for the search (clamped_newton.h)
+// ------------------------------------------------------------------------------------------------------------
+
+namespace clamped_internal {
+namespace {
+
+PoseProblem fixedPose(const Rod& rod, const Pose& tip, bool symmetric) {
+  PoseProblem P;
+  P.rod = rod;
+  P.r0 = P.r1 = tip.position;
+  P.q0 = P.q1 = tip.orientation.normalized();
+  P.symmetric = symmetric;
+  return P;
+}
+
+WrenchProblem fixedWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric) {
+  WrenchProblem P;
+  P.rod = rod;
+  P.F0 = P.F1 = F;
+  P.M0 = P.M1 = M;
+  P.symmetric = symmetric;
+  return P;
+}
+
+template <int N>
+bool newtonAt(const PathProblem<N>& P, VecN<N>* x, int max_it) {
+  Point<N> p;
+  p.x = *x;
+  if (P.symmetric) P.gauge(&p.x);
+  const bool ok = newton(P, 1.0, &p, max_it, false, true);
+  if (ok) *x = p.x;
+  return ok;
+}
+
+template <int N, class Residual>
+ClampedEquilibrium equilibriumAt(const PathProblem<N>& P, const VecN<N>& x, Residual residual) {
+  Point<N> p;
+  p.x = x;
+  if (!P.residual(p.x, 1.0, &p.R, &p.chart)) return ClampedEquilibrium();
+  if (!fdJacobian(P, p.x, 1.0, p.R, &p.J)) p.J.setIdentity();
+  ClampedEquilibrium e = makeEquilibrium<N>(P, p, residual(p.chart), 0);
+  e.message = "found by the search";
+  return e;
+}
+
+}  // namespace
+
+Vec3 rotationVector(const Quat& q) { return helix_rod::rotationVector(q); }
+
+bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int max_it, long* evals) {
+  const PoseProblem P = fixedPose(rod, tip, symmetric);
+  const bool ok = newtonAt<6>(P, x, max_it);
+  *evals += P.evals;
+  return ok;
+}
+
+bool newtonWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, Vec3* x, int max_it, long* evals) {
+  const WrenchProblem P = fixedWrench(rod, F, M, symmetric);
+  VecN<3> y = *x;
+  const bool ok = newtonAt<3>(P, &y, max_it);
+  if (ok) *x = y;
+  *evals += P.evals;
+  return ok;
+}
+
+ClampedEquilibrium poseEquilibrium(const Rod& rod, const Pose& tip, bool symmetric, const Vec6& x, long* evals) {
+  const PoseProblem P = fixedPose(rod, tip, symmetric);
+  ClampedEquilibrium e = equilibriumAt<6>(P, x, [&](const ClampedRod& c) { return poseResidual(c, tip); });
+  *evals += P.evals;
+  return e;
+}
+
+ClampedEquilibrium wrenchEquilibrium(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, const Vec3& x,
+                                     long* evals) {
+  const WrenchProblem P = fixedWrench(rod, F, M, symmetric);
+  ClampedEquilibrium e = equilibriumAt<3>(P, VecN<3>(x), [&](const ClampedRod& c) { return wrenchResidual(c, F, M); });
+  *evals += P.evals;
+  return e;
+}
+
+}  // namespace clamped_internal
 
 }  // namespace helix_rod

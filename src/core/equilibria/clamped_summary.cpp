@@ -60,7 +60,8 @@ ClampedSummary clampedSummary(const ClampedEquilibrium& e, const std::vector<Cen
   out.twist_rate = m0.x() / e.rod.rod.stiffness.C;
   const double R = rc.norm();
   if (e.status == Status::OK && R > 0.0) helixFields(e, rc, k, R, &out);
-  // Self-contact and tension on the samples (between samples each can be off by at most their spacing).
+  // Tension on the samples; self-contact between any two parts more than pi d/2 apart along the rod, between the
+  // samples on the chart itself (curveSelfContact: segment distances, refined on the curve).
   std::vector<double> s(samples.size());
   std::vector<Vec3> r(samples.size());
   bool tension = !samples.empty();
@@ -70,7 +71,9 @@ ClampedSummary clampedSummary(const ClampedEquilibrium& e, const std::vector<Cen
     tension = tension && n.dot(samples[i].orientation * Vec3::UnitX()) > 0.0;
   }
   out.tension = tension;
-  out.contact = sampledSelfContact(s, r, diameter, e.max_curvature);
+  const ClampedRod& chart = e.rod;
+  out.contact = curveSelfContact(s, r, diameter, e.max_curvature,
+                                 [&chart](double at) { return clampedPose(chart, at).position; });
   return out;
 }
 

@@ -13,14 +13,6 @@ namespace helix_rod {
 
 namespace {
 
-/// A held tip pose symmetric about the base tangent x (on the x axis, turned about x only): its equilibria form a
-/// circle (every rotation of one about x), so a continuation from one of them has no direction to follow.
-bool symmetricAboutX(const Pose& p, double L) {
-  const double tol = 1e-9;
-  return std::hypot(p.position.y(), p.position.z()) <= tol * L &&
-         std::hypot(p.orientation.y(), p.orientation.z()) <= tol;
-}
-
 /// printf into a std::string.
 template <class... Args>
 std::string format(const char* fmt, Args... args) {
@@ -308,15 +300,13 @@ FollowOutcome RodFollower::clampedWrenchOutcome(const Load& load, bool fresh) {
 }
 
 FollowOutcome RodFollower::tipPoseOutcome(const Load& load, bool fresh) {
-  // Both ends held: continued from the last both-ends equilibrium (the first from the straight rod). From a pose
-  // symmetric about x (one of a circle of equilibria) a continuation has no direction: from the straight rod
-  // then, which picks the least-energy buckled shape for the new pose.
+  // Both ends held: continued from the last both-ends equilibrium (the first from the straight rod); from a pose
+  // symmetric about x (one of a circle of equilibria) continueClampedPose keeps the equilibrium nearest in base
+  // wrench at the new pose (clamped.h).
   ClampedOptions co;
   co.find_others = false;
-  const bool cold = fresh || !held_ || symmetricAboutX(held_->tip_pose, rod_.length);
+  const bool cold = fresh || !held_;
   ClampedSolution sol = cold ? solveClampedPose(rod_, load.tip, co) : continueClampedPose(rod_, *held_, load.tip, co);
-  if (cold && !fresh && held_ && sol.ok())
-    sol.selected.message += " (the previous pose is symmetric about x: no direction to continue from it)";
   return clampedOutcome(std::move(sol), Boundary::BOTH_CLAMPED, "tip pose " + poseText(load.tip), cold, load);
 }
 

@@ -1,0 +1,857 @@
+// The search for every equilibrium of a clamped rod at one target over an atlas of the chart (clamped_search.h).
+#include "helix_rod/equilibria/clamped_search.h"
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <limits>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <atomic>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "clamped_newton.h"
+#include "helix_rod/geometry/kd_tree.h"
+#include "helix_rod/stability/clamped_stability.h"
+
+namespace helix_rod {
+
+namespace {
+
+using clamped_internal::Vec6;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The lattices of the flood fills (slice n.z = 0, n.y >= 0; scaled units A = L = 1): held tip, coarse; dead load,
+// fine (its stable set is small).
+constexpr double kHeldForceStep = 12.0, kHeldMomentStep = 3.0;
+constexpr double kDeadForceStep = 8.0, kDeadMomentStep = 2.0;
+// Samples of the atlas.
+constexpr std::size_t kHeldSamples = 100000;
+constexpr std::size_t kDeadSamples = 30000;
+// Dead-load key: n is divided by this (a force step of 2 A/L^2 weighs like a moment step of 1 A/L).
+constexpr double kDeadForceScale = 2.0;
+// Two starts (or a start and a solution) closer than this (force / 8 and moment, scaled) share a basin.
+constexpr double kBasinRadius = 0.75;
+constexpr double kWrenchBasinRadius = 0.3;
+
+double seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+using clamped_internal::rotationVector;
+
+/// (y, z) of v turned by angle a about x.
+inline void turn(double a, double* y, double* z) {
+  const double c = std::cos(a), s = std::sin(a), y0 = *y, z0 = *z;
+  *y = c * y0 - s * z0;
+  *z = s * y0 + c * z0;
+}
+
+/// The scaled base wrench x turned by a about x.
+Vec6 turned(const Vec6& x, double a) {
+  Vec6 y = x;
+  turn(a, &y[1], &y[2]);
+  turn(a, &y[4], &y[5]);
+  return y;
+}
+
+/// A scaled base wrench as floats (atlas storage).
+std::array<float, 6> toFloat(const Vec6& x) {
+  std::array<float, 6> f;
+  for (int i = 0; i < 6; ++i) f[static_cast<std::size_t>(i)] = static_cast<float>(x[i]);
+  return f;
+}
+
+Vec6 fromFloat(const std::array<float, 6>& f) {
+  Vec6 x;
+  for (int i = 0; i < 6; ++i) x[i] = f[static_cast<std::size_t>(i)];
+  return x;
+}
+
+/// Distance of two scaled base wrenches for "the same basin": force / 8 and moment.
+double basinDistance(const Vec6& a, const Vec6& b) {
+  Vec6 d = a - b;
+  d.head<3>() *= 0.125;
+  return d.norm();
+}
+
+/**
+ * The mirror image of the scaled base wrench x in the plane through x at angle beta about x (beta = 0: the xy
+ * plane). With S that reflection, a solution's mirror image (positions S r, tangent S d3, d1 -> S d1, d2 -> -S d2
+ * turned likewise) is an equilibrium with base wrench (S n, -S m(0)) (m is a pseudo-vector) and tip pose
+ * (S r(L), S Q(L) S); the clamp (r = 0, Q = I) is its own image.
+ */
+Vec6 mirrored(const Vec6& x, double beta) {
+  Vec6 y = turned(x, -beta);
+  y[2] = -y[2];
+  y[3] = -y[3];
+  y[4] = -y[4];
+  return turned(y, beta);
+}
+
+/// Angles of the planes through x in which the held target (r/L, Q) is (nearly, to 0.05 in pose) its own mirror.
+std::vector<double> poseMirrors(const Vec3& r, const Quat& q0) {
+  const Eigen::Matrix3d Q = q0.toRotationMatrix();
+  std::vector<double> cand;
+  for (const Vec3& v : {r, Vec3(Q.col(0)), Vec3(Q.col(1)), Vec3(Q.col(2))})
+    if (std::hypot(v.y(), v.z()) > 1e-9) {
+      const double b = std::atan2(v.z(), v.y());
+      cand.push_back(b);
+      cand.push_back(b + 0.5 * kPi);
+    }
+  std::vector<double> out;
+  for (double b : cand) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(b, Vec3::UnitX()).toRotationMatrix();
+    const Eigen::Matrix3d S = R * Eigen::Vector3d(1.0, 1.0, -1.0).asDiagonal() * R.transpose();
+    const double d = (S * r - r).norm() + (S * Q * S - Q).norm();
+    if (!(d < 0.05)) continue;
+    bool dup = false;
+    for (double o : out) dup = dup || std::fabs(std::remainder(o - b, kPi)) < 1e-6;
+    if (!dup) out.push_back(b);
+  }
+  return out;
+}
+
+/// Angles of the planes through x in which the dead load (F, M) is (nearly) its own mirror: S F = F, -S M = M.
+std::vector<double> loadMirrors(const Vec3& F, const Vec3& M) {
+  std::vector<double> cand;
+  for (const Vec3& v : {F, M})
+    if (std::hypot(v.y(), v.z()) > 1e-12) {
+      const double b = std::atan2(v.z(), v.y());
+      cand.push_back(b);
+      cand.push_back(b + 0.5 * kPi);
+    }
+  std::vector<double> out;
+  const double scale = F.norm() + M.norm() + 1e-300;
+  for (double b : cand) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(b, Vec3::UnitX()).toRotationMatrix();
+    const Eigen::Matrix3d S = R * Eigen::Vector3d(1.0, 1.0, -1.0).asDiagonal() * R.transpose();
+    if (!((S * F - F).norm() + (S * M + M).norm() < 0.05 * scale)) continue;
+    bool dup = false;
+    for (double o : out) dup = dup || std::fabs(std::remainder(o - b, kPi)) < 1e-6;
+    if (!dup) out.push_back(b);
+  }
+  return out;
+}
+
+/// The starts one search has tried and the distinct solutions it has found (scaled unknowns of size N).
+template <int N>
+struct Basins {
+  using Vec = Eigen::Matrix<double, N, 1>;
+  std::vector<Vec> starts, found;
+  /// Newton (@p solve, in place) from x unless x lies within @p radius (@p dist) of an earlier start or solution (the
+  /// same basin); a converged solution distinct (1e-6, scaled) from those found is kept.
+  template <class Dist, class Solve>
+  void tryStart(Vec x, double radius, Dist dist, Solve solve) {
+    for (const Vec& s : starts)
+      if (dist(s, x) < radius) return;
+    for (const Vec& s : found)
+      if (dist(s, x) < radius) return;
+    starts.push_back(x);
+    if (!solve(&x)) return;
+    for (const Vec& s : found) {
+      const double sc = 1.0 + std::max(s.template lpNorm<Eigen::Infinity>(), x.template lpNorm<Eigen::Infinity>());
+      if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
+    }
+    found.push_back(x);
+  }
+};
+
+/// Below this (|r_yz|/L and |q_yz|; dead load: the lateral parts) a target counts as beside a symmetric one.
+constexpr double kNearAxis = 0.05;
+
+/// The scaled residual of CLAMPED_POSE at x; false where the chart fails.
+bool poseResidualAt(const Rod& rod, const Pose& tip, const Vec6& x, Vec6* R) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const ClampedRod c = clampedRod(rod, x.head<3>() * (A / (L * L)), x.tail<3>() * (A / L));
+  if (!c.ok) return false;
+  const Pose p = clampedPose(c, L);
+  R->head<3>() = (p.position - tip.position) / L;
+  R->tail<3>() = rotationVector(tip.orientation.conjugate() * p.orientation);
+  return R->allFinite();
+}
+
+/// The scaled residual of CLAMPED_WRENCH at x = m(0) L/A under (force, torque); false where the chart fails.
+bool wrenchResidualAt(const Rod& rod, const Vec3& force, const Vec3& torque, const Vec3& x, Vec3* R) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const Vec3 m0 = x * (A / L);
+  const ClampedRod c = clampedRod(rod, force, m0);
+  if (!c.ok) return false;
+  *R = (m0 - clampedPose(c, L).position.cross(force) - torque) * (L / A);
+  return R->allFinite();
+}
+
+/**
+ * Starts beside a circle of solutions (a target near a symmetric one, whose circle passes through xc; @p turn turns
+ * the unknowns about x). Newton meets a nearly singular Jacobian there (the circle is broken only by the target's
+ * small asymmetry), so the circle is followed instead: at 36 turns of xc, two Gauss-Newton steps across it (the SVD
+ * pseudo-inverse without its smallest singular direction, the circle's) bring the point onto the valley of the
+ * residual, and the residual's component along the smallest left singular vector, g (its sign kept continuous
+ * around the circle), changes sign where the valley meets a solution; each sign change, interpolated, is a start.
+ * xc itself when it is on the axis (no circle).
+ */
+template <int N, class Residual, class Turn>
+std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double, N, 1>& xc, Residual residual,
+                                                       Turn turn) {
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using MatN = Eigen::Matrix<double, N, N>;
+  std::vector<VecN> out;
+  if ((turn(xc, 0.5 * kPi) - xc).norm() <= 1e-9 * (1.0 + xc.norm())) {
+    out.push_back(xc);
+    return out;
+  }
+  constexpr int K = 36;
+  std::array<VecN, K> y;
+  std::array<double, K> g;
+  std::array<bool, K> ok;
+  Eigen::Matrix<double, N, 1> u_prev = Eigen::Matrix<double, N, 1>::Zero();
+  for (int k = 0; k < K; ++k) {
+    VecN x = turn(xc, 2.0 * kPi * k / K), R;
+    ok[k] = false;
+    MatN J;
+    for (int it = 0; it < 3; ++it) {
+      if (!residual(x, &R)) break;
+      bool jok = true;
+      for (int j = 0; j < N && jok; ++j) {
+        VecN xp = x, Rp;
+        const double h = 1e-7 * std::max(1.0, std::fabs(x[j]));
+        xp[j] += h;
+        jok = residual(xp, &Rp);
+        J.col(j) = (Rp - R) / h;
+      }
+      if (!jok) break;
+      Eigen::JacobiSVD<MatN> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      VecN u = svd.matrixU().col(N - 1);
+      if (u.dot(u_prev) < 0.0) u = -u;
+      if (it == 2) {  // after two steps: record g and the point
+        g[k] = u.dot(R);
+        u_prev = u;
+        ok[k] = true;
+        break;
+      }
+      VecN c = svd.matrixU().transpose() * R;
+      const auto& sv = svd.singularValues();
+      for (int i = 0; i < N; ++i) c[i] = (i < N - 1 && sv[i] > 1e-12 * sv[0]) ? c[i] / sv[i] : 0.0;
+      const VecN d = svd.matrixV() * c;
+      const double dn = d.norm(), cap = 0.5 + 0.05 * x.norm();
+      x -= (dn > cap ? cap / dn : 1.0) * d;
+    }
+    y[k] = x;
+  }
+  for (int k = 0; k < K; ++k) {
+    const int k1 = (k + 1) % K;
+    if (!ok[k] || !ok[k1] || !(g[k] * g[k1] <= 0.0)) continue;
+    const double w = g[k] == g[k1] ? 0.5 : g[k] / (g[k] - g[k1]);
+    out.push_back((1.0 - w) * y[k] + w * y[k1]);
+  }
+  return out;
+}
+
+// --- Keys --------------------------------------------------------------------------------------------------
+
+/// Tip quaternion with w >= 0.
+Quat canonical(const Quat& q0) {
+  Quat q = q0.normalized();
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+  return q;
+}
+
+/// Gauge angle of a key made of two vectors that turn with the rotation about x: gauge 0 turns the yz part of
+/// @p u onto +y, gauge 1 that of @p v (held tip: r and the quaternion's vector part; dead load: n and m(L)).
+double gaugeAngle(const Vec3& u, const Vec3& v, int gauge) {
+  const Vec3& w = gauge == 0 ? u : v;
+  return std::atan2(w.z(), w.y());
+}
+
+/// u and v turned by -a about x.
+void unturn(double a, Vec3* u, Vec3* v) {
+  turn(-a, &u->y(), &u->z());
+  turn(-a, &v->y(), &v->z());
+}
+
+/// Held-tip gauge: r/L and the vector part of q (w >= 0).
+double poseGauge(const Vec3& r, const Quat& q, int gauge) { return gaugeAngle(r, q.vec(), gauge); }
+
+/// Held-tip key (r/L, q) turned by -a about x; q as given (sign included).
+KdTree<7>::Point poseKey(Vec3 r, const Quat& q, double a) {
+  Vec3 qv = q.vec();
+  unturn(a, &r, &qv);
+  return {{static_cast<float>(r.x()), static_cast<float>(r.y()), static_cast<float>(r.z()), static_cast<float>(q.w()),
+           static_cast<float>(qv.x()), static_cast<float>(qv.y()), static_cast<float>(qv.z())}};
+}
+
+/// Dead-load gauge: n and m(L) (scaled).
+double loadGauge(const Vec3& n, const Vec3& mL, int gauge) { return gaugeAngle(n, mL, gauge); }
+
+/// Dead-load key (n / kDeadForceScale, m(L)) turned by -a about x (scaled).
+KdTree<6>::Point loadKey(Vec3 n, Vec3 mL, double a) {
+  unturn(a, &n, &mL);
+  n /= kDeadForceScale;
+  return {{static_cast<float>(n.x()), static_cast<float>(n.y()), static_cast<float>(n.z()), static_cast<float>(mL.x()),
+           static_cast<float>(mL.y()), static_cast<float>(mL.z())}};
+}
+
+// --- The atlas ---------------------------------------------------------------------------------------------
+
+struct Sample {
+  std::array<float, 6> x;      // scaled base wrench, slice gauge
+  bool stable_cell = false;    // drawn from a filled (stable) cell
+  std::array<float, 3> t{};    // tip tangent d3(L), slice gauge (filled with the keys)
+};
+
+struct Atlas {
+  ClampedAtlasInfo info;
+  std::vector<Sample> held, dead;
+  KdTree<7> held_tree[2];
+  KdTree<6> dead_tree[2];
+  std::vector<float> held_angle[2], dead_angle[2];  // per sample, the gauge angle of its key
+};
+
+/// Lattice node: n = (i0 hn, (i1 + o) hn, 0), m = ((i2 + o) hm, ...), with o = 1/2 (no node is straight or on n.y =
+/// 0) or 0.
+struct Node {
+  std::array<int, 5> i;
+  bool operator==(const Node& o) const { return i == o.i; }
+};
+struct NodeHash {
+  std::size_t operator()(const Node& n) const {
+    std::size_t h = 0;
+    for (int v : n.i) h = h * 1000003u + static_cast<std::size_t>(v + 4096);
+    return h;
+  }
+};
+
+struct Lattice {
+  double force, moment;  // steps
+  double offset;         // o (in steps)
+};
+
+Vec6 nodeWrench(const Node& n, const Lattice& lat) {
+  Vec6 x;
+  const double o = lat.offset;
+  x << n.i[0] * lat.force, (n.i[1] + o) * lat.force, 0.0, (n.i[2] + o) * lat.moment, (n.i[3] + o) * lat.moment,
+      (n.i[4] + o) * lat.moment;
+  return x;
+}
+
+/// The node of @p lat nearest to x (slice gauge).
+Node nearestNode(const Vec6& x, const Lattice& lat) {
+  Node n;
+  n.i[0] = static_cast<int>(std::lround(x[0] / lat.force));
+  n.i[1] = std::max(0, static_cast<int>(std::lround(x[1] / lat.force - lat.offset)));
+  for (int k = 0; k < 3; ++k) n.i[2 + k] = static_cast<int>(std::lround(x[3 + k] / lat.moment - lat.offset));
+  return n;
+}
+
+bool inBox(const Vec6& x) {
+  return x.head<3>().norm() <= kSearchForceBox && x.tail<3>().norm() <= kSearchMomentBox;
+}
+
+/// The verdict of the chart at x on the unit rod (stability.h, horizon 1: no margin beyond L is needed).
+bool stableAt(const Rod& unit, const Vec6& x, StabilityBoundary boundary, long* evals) {
+  if (!inBox(x)) return false;
+  const ClampedRod c = clampedRod(unit, x.head<3>(), x.tail<3>());
+  ++*evals;
+  if (!c.ok) return false;
+  StabilityOptions o;
+  o.horizon = 1.0;
+  return clampedStability(unit, clampedEquilibrium(c), boundary, o).stability == Stability::STABLE;
+}
+
+/// The image volume in pose space of a unit cell at x, in the quotient by the rotation about x: |det J(L)| (forward
+/// differences of the chart) times the slice's normal component of the orbit direction (n.y) over the orbit's speed
+/// in pose space (e_x x r, Q^T e_x - e_x). 0 where the chart fails.
+double cellVolume(const Rod& unit, const Vec6& x, long* evals) {
+  const ClampedRod c0 = clampedRod(unit, x.head<3>(), x.tail<3>());
+  ++*evals;
+  if (!c0.ok) return 0.0;
+  const Pose p0 = clampedPose(c0, 1.0);
+  Mat6 J;
+  for (int j = 0; j < 6; ++j) {
+    Vec6 y = x;
+    const double h = 1e-6 * std::max(1.0, std::fabs(x[j]));
+    y[j] += h;
+    const ClampedRod c = clampedRod(unit, y.head<3>(), y.tail<3>());
+    ++*evals;
+    if (!c.ok) return 0.0;
+    const Pose p = clampedPose(c, 1.0);
+    J.block<3, 1>(0, j) = (p.position - p0.position) / h;
+    J.block<3, 1>(3, j) = rotationVector(p0.orientation.conjugate() * p.orientation) / h;
+  }
+  Vec6 orbit;
+  orbit << Vec3::UnitX().cross(p0.position),
+      p0.orientation.toRotationMatrix().transpose() * Vec3::UnitX() - Vec3::UnitX();
+  const double speed = orbit.norm(), v = std::fabs(J.determinant()) * std::fabs(x[1]);
+  return speed > 1e-9 && std::isfinite(v) ? v / speed : 0.0;
+}
+
+/// A flood fill of the stable nodes of a lattice from seeds: the stable nodes (core) and every node looked at.
+struct Flood {
+  std::vector<Node> core;
+  std::unordered_map<Node, bool, NodeHash> seen;  // node -> stable
+};
+
+/// f(i) for i in [0, n) on a few threads (the atlas build; the chart and the verdicts are pure functions).
+template <class F>
+void parallelFor(std::size_t n, F f) {
+  const unsigned hw = std::thread::hardware_concurrency();
+  const std::size_t threads = std::min<std::size_t>(std::max(1u, std::min(hw, 4u)), std::max<std::size_t>(1, n / 16));
+  if (threads <= 1) {
+    for (std::size_t i = 0; i < n; ++i) f(i);
+    return;
+  }
+  std::atomic<std::size_t> next(0);
+  auto work = [&]() {
+    for (std::size_t i = next++; i < n; i = next++) f(i);
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+}
+
+/// Breadth-first, level by level (each level's verdicts computed in parallel).
+Flood floodFill(const Rod& unit, const Lattice& lat, StabilityBoundary boundary, const std::vector<Node>& seeds,
+                long* evals) {
+  Flood f;
+  std::atomic<long> count(0);
+  std::vector<Node> level;
+  for (const Node& s : seeds)
+    if (f.seen.emplace(s, false).second) level.push_back(s);
+  while (!level.empty()) {
+    std::vector<char> stable(level.size(), 0);
+    parallelFor(level.size(), [&](std::size_t i) {
+      long e = 0;
+      stable[i] = stableAt(unit, nodeWrench(level[i], lat), boundary, &e) ? 1 : 0;
+      count += e;
+    });
+    std::vector<Node> next;
+    for (std::size_t i = 0; i < level.size(); ++i) {
+      f.seen[level[i]] = stable[i] != 0;
+      if (!stable[i]) continue;
+      f.core.push_back(level[i]);
+      for (int k = 0; k < 5; ++k)
+        for (int step : {-1, 1}) {
+          Node m = level[i];
+          m.i[static_cast<std::size_t>(k)] += step;
+          if (m.i[1] < 0) continue;
+          if (f.seen.emplace(m, false).second) next.push_back(m);
+        }
+    }
+    level.swap(next);
+  }
+  *evals += count;
+  return f;
+}
+
+/// The nodes around the unloaded rod (flood seeds).
+std::vector<Node> seedsNearZero() {
+  std::vector<Node> seeds;
+  for (int a = 0; a <= 1; ++a)
+    for (int b = -1; b <= 0; ++b)
+      for (int c = -1; c <= 0; ++c)
+        for (int e = -1; e <= 0; ++e) seeds.push_back(Node{{a, 0, b, c, e}});
+  return seeds;
+}
+
+/// A point drawn uniformly in the cell of node n.
+Vec6 drawInCell(const Node& n, const Lattice& lat, std::mt19937* rng) {
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  Vec6 x = nodeWrench(n, lat);
+  x[0] += lat.force * u(*rng);
+  x[1] = std::fabs(x[1] + lat.force * u(*rng));
+  for (int j = 3; j < 6; ++j) x[j] += lat.moment * u(*rng);
+  return x;
+}
+
+/// The cells a flood looked at (its stable nodes and their neighbours, in the box) and whether each is stable.
+void cellsOf(const Flood& f, const Lattice& lat, std::vector<Node>* cells, std::vector<char>* stable) {
+  for (const auto& kv : f.seen)
+    if (inBox(nodeWrench(kv.first, lat))) {
+      cells->push_back(kv.first);
+      stable->push_back(kv.second);
+    }
+}
+
+std::shared_ptr<Atlas> buildAtlas(double ratio) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto atlas = std::make_shared<Atlas>();
+  const Rod unit{Stiffness{1.0, ratio}, 1.0};
+  long evals = 0;
+  std::mt19937 rng(20240615u);
+  const Lattice held_lat{kHeldForceStep, kHeldMomentStep, 0.5}, dead_lat{kDeadForceStep, kDeadMomentStep, 0.0};
+  // Held tip: the stable nodes, then the cells to sample, the stable ones and every node looked at beside them.
+  const Flood held = floodFill(unit, held_lat, StabilityBoundary::BOTH_CLAMPED, seedsNearZero(), &evals);
+  std::vector<Node> cells;
+  std::vector<char> cell_stable;
+  cellsOf(held, held_lat, &cells, &cell_stable);
+  if (!held.core.empty()) {
+    // Half uniform over the stable cells, half over all cells by image volume (capped at its 99th percentile).
+    std::vector<double> w(cells.size());
+    std::atomic<long> count(0);
+    parallelFor(cells.size(), [&](std::size_t i) {
+      long e = 0;
+      w[i] = cellVolume(unit, nodeWrench(cells[i], held_lat), &e);
+      count += e;
+    });
+    evals += count;
+    std::vector<double> sorted = w;
+    std::sort(sorted.begin(), sorted.end());
+    const double cap = sorted[static_cast<std::size_t>(0.99 * double(sorted.size() - 1))];
+    double total = 0.0;
+    for (double& v : w) total += (v = std::min(v, cap));
+    if (!(total > 0.0)) std::fill(w.begin(), w.end(), 1.0);
+    std::discrete_distribution<std::size_t> by_volume(w.begin(), w.end());
+    std::uniform_int_distribution<std::size_t> any_core(0, held.core.size() - 1);
+    atlas->held.reserve(kHeldSamples + held.core.size());
+    for (const Node& n : held.core) atlas->held.push_back(Sample{toFloat(nodeWrench(n, held_lat)), true});
+    for (std::size_t k = 0; k < kHeldSamples; ++k) {
+      if (k % 2 == 0) {
+        atlas->held.push_back(Sample{toFloat(drawInCell(held.core[any_core(rng)], held_lat, &rng)), true});
+      } else {
+        const std::size_t c = by_volume(rng);
+        atlas->held.push_back(Sample{toFloat(drawInCell(cells[c], held_lat, &rng)), cell_stable[c] != 0});
+      }
+    }
+  }
+  // Dead load: its own flood on the fine lattice, seeded at small forces with the straight rod's base moment
+  // x X n (no tip moment), and at the fine nodes of the held stable cells (a cantilever stable under its dead load
+  // is stable held at its tip).
+  std::vector<Node> dead_seeds;
+  for (int nx = -1; nx <= 2; ++nx)
+    for (int ny = 0; ny <= 1; ++ny) dead_seeds.push_back(Node{{nx, ny, 0, 0, ny}});
+  for (const Node& n : held.core) dead_seeds.push_back(nearestNode(nodeWrench(n, held_lat), dead_lat));
+  const Flood dead = floodFill(unit, dead_lat, StabilityBoundary::CANTILEVER, dead_seeds, &evals);
+  if (!dead.core.empty()) {
+    std::vector<Node> dcells;
+    std::vector<char> dstable;
+    cellsOf(dead, dead_lat, &dcells, &dstable);
+    std::uniform_int_distribution<std::size_t> any_core(0, dead.core.size() - 1), any_cell(0, dcells.size() - 1);
+    atlas->dead.reserve(kDeadSamples + dead.core.size());
+    for (const Node& n : dead.core) atlas->dead.push_back(Sample{toFloat(nodeWrench(n, dead_lat)), true});
+    for (std::size_t k = 0; k < kDeadSamples; ++k) {
+      if (k % 4 != 3) {
+        atlas->dead.push_back(Sample{toFloat(drawInCell(dead.core[any_core(rng)], dead_lat, &rng)), true});
+      } else {
+        const std::size_t c = any_cell(rng);
+        atlas->dead.push_back(Sample{toFloat(drawInCell(dcells[c], dead_lat, &rng)), dstable[c] != 0});
+      }
+    }
+  }
+  // The dead-load keys also cover every held sample (a cantilever stable under its dead load is stable held).
+  atlas->dead.insert(atlas->dead.end(), atlas->held.begin(), atlas->held.end());
+  // Keys.
+  for (int set = 0; set < 2; ++set) {
+    std::vector<Sample>& samples = set == 0 ? atlas->held : atlas->dead;
+    std::vector<Sample> kept;
+    kept.reserve(samples.size());
+    std::vector<std::array<double, 7>> data;  // r (3), q (4) | n (3), m(L) (3)
+    data.reserve(samples.size());
+    std::vector<std::array<double, 7>> all(samples.size());
+    std::vector<std::array<float, 3>> tangent(samples.size());
+    std::vector<char> good(samples.size(), 0);
+    parallelFor(samples.size(), [&](std::size_t i) {
+      const Vec6 x = fromFloat(samples[i].x);
+      const ClampedRod c = clampedRod(unit, x.head<3>(), x.tail<3>());
+      if (!c.ok) return;
+      const Pose P = clampedPose(c, 1.0);
+      if (!P.position.allFinite() || !P.orientation.coeffs().allFinite()) return;
+      const Vec3 t = P.orientation * Vec3::UnitX();
+      tangent[i] = {{static_cast<float>(t.x()), static_cast<float>(t.y()), static_cast<float>(t.z())}};
+      if (set == 0) {
+        const Quat q = canonical(P.orientation);
+        all[i] = {{P.position.x(), P.position.y(), P.position.z(), q.w(), q.x(), q.y(), q.z()}};
+      } else {
+        const Vec3 mL = x.tail<3>() - P.position.cross(x.head<3>());
+        all[i] = {{x[0], x[1], x[2], mL.x(), mL.y(), mL.z(), 0.0}};
+      }
+      good[i] = 1;
+    });
+    evals += static_cast<long>(samples.size());
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (!good[i]) continue;
+      kept.push_back(samples[i]);
+      kept.back().t = tangent[i];
+      data.push_back(all[i]);
+    }
+    samples.swap(kept);
+    for (int g = 0; g < 2; ++g) {
+      std::vector<float>& angle = set == 0 ? atlas->held_angle[g] : atlas->dead_angle[g];
+      angle.resize(samples.size());
+      std::vector<std::uint32_t> ids(samples.size());
+      if (set == 0) {
+        std::vector<KdTree<7>::Point> keys(samples.size());
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+          const auto& d = data[i];
+          const Vec3 r(d[0], d[1], d[2]);
+          const Quat q(d[3], d[4], d[5], d[6]);
+          const double a = poseGauge(r, q, g);
+          angle[i] = static_cast<float>(a);
+          keys[i] = poseKey(r, q, a);
+          ids[i] = static_cast<std::uint32_t>(i);
+        }
+        atlas->held_tree[g].build(std::move(keys), std::move(ids));
+      } else {
+        std::vector<KdTree<6>::Point> keys(samples.size());
+        for (std::size_t i = 0; i < samples.size(); ++i) {
+          const auto& d = data[i];
+          const Vec3 n(d[0], d[1], d[2]), mL(d[3], d[4], d[5]);
+          const double a = loadGauge(n, mL, g);
+          angle[i] = static_cast<float>(a);
+          keys[i] = loadKey(n, mL, a);
+          ids[i] = static_cast<std::uint32_t>(i);
+        }
+        atlas->dead_tree[g].build(std::move(keys), std::move(ids));
+      }
+    }
+  }
+  ClampedAtlasInfo& info = atlas->info;
+  info.torsion_ratio = ratio;
+  info.lattice_nodes = held.seen.size() + dead.seen.size();
+  info.held_nodes = held.core.size();
+  info.dead_nodes = dead.core.size();
+  info.held_samples = atlas->held.size();
+  info.dead_samples = atlas->dead.size();
+  info.bytes = sizeof(Atlas) + (atlas->held.capacity() + atlas->dead.capacity()) * sizeof(Sample);
+  for (int g = 0; g < 2; ++g)
+    info.bytes += atlas->held_tree[g].bytes() + atlas->dead_tree[g].bytes() +
+                  (atlas->held_angle[g].capacity() + atlas->dead_angle[g].capacity()) * sizeof(float);
+  info.evaluations = evals;
+  info.build_seconds = seconds(t0);
+  return atlas;
+}
+
+/**
+ * A start for the dead load (F, M) (scaled, A = L = 1) from a guessed tip tangent t, consistent with the first
+ * integrals of the rod: m.n (m(0).F = M.F), m.d3 (m(0).x = M.t) and the Hamiltonian m.K^-1 m/2 + n.d3 (|m(0)|^2 =
+ * |M|^2 + 2 (F.t - F.x)): m(0) = a x + b F + c (x X F), of the two signs of c the one nearer @p near. Where they do
+ * not determine it (F along x) or have no real solution, @p near itself.
+ */
+Vec3 consistentStart(const Vec3& F, const Vec3& M, const Vec3& t, const Vec3& near) {
+  const Vec3 x = Vec3::UnitX(), e = x.cross(F);
+  const double e2 = e.squaredNorm(), F2 = F.squaredNorm(), Fx = F.x();
+  if (!(e2 > 1e-12 * (1.0 + F2))) return near;
+  const double mu3 = M.dot(t), muF = M.dot(F);
+  const double a = (mu3 * F2 - muF * Fx) / e2, b = (muF - mu3 * Fx) / e2;
+  const Vec3 base = a * x + b * F;
+  const double c2 = (M.squaredNorm() + 2.0 * (F.dot(t) - Fx) - base.squaredNorm()) / e2;
+  const double c = c2 > 0.0 ? std::sqrt(c2) : 0.0;
+  const Vec3 p = base + c * e, m = base - c * e;
+  return (p - near).norm() <= (m - near).norm() ? p : m;
+}
+
+/// The cache: one atlas per C/A (to 1e-9), built once; callers of a C/A being built wait for it.
+std::shared_ptr<const Atlas> atlasFor(const Rod& rod) {
+  static std::mutex mutex;
+  static std::map<long long, std::shared_future<std::shared_ptr<const Atlas>>> cache;
+  const double ratio = rod.stiffness.C / rod.stiffness.A;
+  const long long key = std::llround(ratio * 1e9);
+  std::shared_future<std::shared_ptr<const Atlas>> f;
+  std::promise<std::shared_ptr<const Atlas>> promise;
+  bool build = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = cache.find(key);
+    if (it == cache.end()) {
+      f = promise.get_future().share();
+      cache.emplace(key, f);
+      build = true;
+    } else {
+      f = it->second;
+    }
+  }
+  if (build) promise.set_value(buildAtlas(ratio));
+  return f.get();
+}
+
+bool validRod(const Rod& rod, std::string* why) {
+  *why = rodError(rod);
+  return why->empty();
+}
+
+}  // namespace
+
+ClampedAtlasInfo clampedAtlasInfo(const Rod& rod) {
+  std::string why;
+  if (!validRod(rod, &why)) return ClampedAtlasInfo();
+  return atlasFor(rod)->info;
+}
+
+bool axisymmetricTarget(const Pose& tip) {
+  const Quat& q = tip.orientation;
+  return tip.position.y() == 0.0 && tip.position.z() == 0.0 && q.y() == 0.0 && q.z() == 0.0;
+}
+
+bool axisymmetricLoad(const Vec3& force, const Vec3& torque) {
+  return force.y() == 0.0 && force.z() == 0.0 && torque.y() == 0.0 && torque.z() == 0.0;
+}
+
+ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const ClampedSearchOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ClampedSearchResult res;
+  if (!validRod(rod, &res.message)) return res;
+  if (!(tip.position.allFinite() && tip.orientation.coeffs().allFinite()) || !(tip.orientation.norm() > 1e-6)) {
+    res.message = "tip pose not finite or not a rotation";
+    return res;
+  }
+  const double L = rod.length;
+  if (tip.position.norm() > L) {
+    res.message = "the tip is farther from the base than the rod's length";
+    return res;
+  }
+  const std::shared_ptr<const Atlas> atlas = atlasFor(rod);
+  const Pose target{tip.position, tip.orientation.normalized()};
+  res.symmetric = axisymmetricTarget(target);
+  // The target's key in the gauge whose vector is the larger for it.
+  const Vec3 r = target.position / L;
+  const Quat q = canonical(target.orientation);
+  const int g = std::hypot(r.y(), r.z()) >= std::hypot(q.y(), q.z()) ? 0 : 1;
+  const double a = poseGauge(r, q, g);
+  std::vector<KdTree<7>::Neighbour> nn, flipped;
+  atlas->held_tree[g].knn(poseKey(r, q, a), opt.neighbours, &nn);
+  if (q.w() < 0.3) {
+    Quat mq = q;
+    mq.coeffs() = -mq.coeffs();
+    atlas->held_tree[g].knn(poseKey(r, mq, a), opt.neighbours, &flipped);
+    nn.insert(nn.end(), flipped.begin(), flipped.end());
+    std::sort(nn.begin(), nn.end());
+    nn.erase(std::unique(nn.begin(), nn.end(), [](const auto& x, const auto& y) { return x.second == y.second; }),
+             nn.end());
+    if (nn.size() > static_cast<std::size_t>(opt.neighbours)) nn.resize(static_cast<std::size_t>(opt.neighbours));
+  }
+  // Samples of filled cells first, then the others, each by distance.
+  std::stable_partition(nn.begin(), nn.end(), [&](const auto& v) { return atlas->held[v.second].stable_cell; });
+  Basins<6> basins;
+  auto tryStart = [&](const Vec6& x) {
+    basins.tryStart(x, kBasinRadius, basinDistance, [&](Vec6* y) {
+      ++res.starts;
+      return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, &res.evaluations);
+    });
+  };
+  const std::vector<Vec6>& found = basins.found;
+  for (const auto& v : nn) {
+    if (res.starts >= opt.max_starts) break;
+    tryStart(turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]));
+  }
+  // Symmetries of the target map its solutions to solutions: mirror images (a plane through x that leaves the
+  // target in place), and, for a target nearly on the axis with a nearly pure twist, quarter turns about x (the
+  // neighbours of a solution on its near-circle). Near-symmetric targets: starts.
+  const std::vector<double> mirrors = poseMirrors(r, target.orientation);
+  const bool near_axis = !res.symmetric && std::hypot(r.y(), r.z()) < kNearAxis && std::hypot(q.y(), q.z()) < kNearAxis;
+  if (near_axis) {
+    // Beside a symmetric pose the solutions lie near the circles of the symmetric one (the nearest pose on the axis
+    // with a pure twist), where Newton meets a nearly singular Jacobian: the circles are searched there and each is
+    // sampled around x, the local minima of the residual at the target starting Newton.
+    Quat qs(q.w(), q.x(), 0.0, 0.0);
+    qs.normalize();
+    const Pose sym{Vec3(target.position.x(), 0.0, 0.0), qs};
+    const ClampedSearchResult rs = searchClampedPose(rod, sym, opt);
+    res.evaluations += rs.evaluations;
+    const double A = rod.stiffness.A;
+    for (const ClampedEquilibrium& e : rs.equilibria) {
+      Vec6 xc;
+      xc << e.base_force * (L * L / A), e.base_moment * (L / A);
+      for (const Vec6& x : circleStarts<6>(
+               xc, [&](const Vec6& y, Vec6* R) { return poseResidualAt(rod, target, y, R); },
+               [](const Vec6& y, double t) { return turned(y, t); }))
+        tryStart(x);
+    }
+  }
+  for (std::size_t k = 0; k < found.size() && k < 32; ++k) {
+    const Vec6 x = found[k];
+    for (double beta : mirrors) tryStart(mirrored(x, beta));
+  }
+  for (const Vec6& x : found) {
+    ClampedEquilibrium e = clamped_internal::poseEquilibrium(rod, target, res.symmetric, x, &res.evaluations);
+    if (e.ok()) res.equilibria.push_back(std::move(e));
+  }
+  res.seconds = seconds(t0);
+  return res;
+}
+
+ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const Vec3& torque,
+                                        const ClampedSearchOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ClampedSearchResult res;
+  if (!validRod(rod, &res.message)) return res;
+  if (!(force.allFinite() && torque.allFinite())) {
+    res.message = "tip load not finite";
+    return res;
+  }
+  const std::shared_ptr<const Atlas> atlas = atlasFor(rod);
+  const double A = rod.stiffness.A, L = rod.length;
+  const Vec3 F = force * (L * L / A), M = torque * (L / A);  // scaled
+  res.symmetric = axisymmetricLoad(force, torque);
+  const int g = std::hypot(F.y(), F.z()) / kDeadForceScale >= std::hypot(M.y(), M.z()) ? 0 : 1;
+  const double a = loadGauge(F, M, g);
+  std::vector<KdTree<6>::Neighbour> nn;
+  atlas->dead_tree[g].knn(loadKey(F, M, a), std::max(1, opt.neighbours / 2), &nn);
+  Basins<3> basins;
+  auto tryStart = [&](const Vec3& x) {
+    basins.tryStart(x, kWrenchBasinRadius, [](const Vec3& p, const Vec3& q) { return (p - q).norm(); },
+                    [&](Vec3* y) {
+                      ++res.starts;
+                      return clamped_internal::newtonWrench(rod, force, torque, res.symmetric, y, opt.max_iterations,
+                                                            &res.evaluations);
+                    });
+  };
+  const std::vector<Vec3>& found = basins.found;
+  for (const auto& v : nn) {
+    if (res.starts >= opt.max_starts_wrench) break;
+    const Sample& smp = atlas->dead[v.second];
+    const double turn_by = a - atlas->dead_angle[g][v.second];
+    const Vec6 s6 = turned(fromFloat(smp.x), turn_by);
+    Vec3 t(smp.t[0], smp.t[1], smp.t[2]);
+    turn(turn_by, &t[1], &t[2]);
+    tryStart(consistentStart(F, M, t, s6.tail<3>()));
+  }
+  // Symmetries of the load: mirror images (a plane through x that leaves F and the pseudo-vector M in place) and,
+  // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
+  const std::vector<double> mirrors = loadMirrors(F, M);
+  const double lateral = std::hypot(F.y(), F.z()) / (F.norm() + 1e-300) + std::hypot(M.y(), M.z()) / (M.norm() + 1.0);
+  if (!res.symmetric && lateral < kNearAxis) {
+    // Beside an axial load: the circles of the axial one (force and moment projected on x), sampled around x.
+    const Vec3 Fs(force.x(), 0.0, 0.0), Ms(torque.x(), 0.0, 0.0);
+    const ClampedSearchResult rs = searchClampedWrench(rod, Fs, Ms, opt);
+    res.evaluations += rs.evaluations;
+    for (const ClampedEquilibrium& e : rs.equilibria) {
+      const Vec3 xc = e.base_moment * (L / A);
+      for (const Vec3& x : circleStarts<3>(
+               xc, [&](const Vec3& y, Vec3* R) { return wrenchResidualAt(rod, force, torque, y, R); },
+               [](const Vec3& y, double t) {
+                 Vec3 z = y;
+                 turn(t, &z[1], &z[2]);
+                 return z;
+               }))
+        tryStart(x);
+    }
+  }
+  for (std::size_t k = 0; k < found.size() && k < 32; ++k) {
+    Vec6 y;
+    y << F, found[k];
+    for (double beta : mirrors) tryStart(mirrored(y, beta).tail<3>());
+  }
+  for (const Vec3& x : found) {
+    ClampedEquilibrium e =
+        clamped_internal::wrenchEquilibrium(rod, force, torque, res.symmetric, x, &res.evaluations);
+    if (e.ok()) res.equilibria.push_back(std::move(e));
+  }
+  res.seconds = seconds(t0);
+  return res;
+}
+
+}  // namespace helix_rod
