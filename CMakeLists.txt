@@ -43,9 +43,11 @@ helix_rod_manipulation_library()
 # --- ROS node --------------------------------------------------------------------------------------
 add_library(helix_rod_ros src/node/rod_node.cpp src/node/parameters.cpp src/node/frame_resolver.cpp
   src/node/tf_output.cpp src/node/display.cpp src/node/markers.cpp src/node/diagnostics.cpp src/node/solve_service.cpp
-  src/node/conversions.cpp src/node/constants_topic.cpp)
+  src/node/conversions.cpp src/node/constants_topic.cpp src/node/grip_follower.cpp src/node/preview_service.cpp
+  src/node/plan_service.cpp)
 target_include_directories(helix_rod_ros PUBLIC include ${catkin_INCLUDE_DIRS})
-target_link_libraries(helix_rod_ros helix_rod_core ${catkin_LIBRARIES})
+# The manipulation room (preview, planner, gravity) serves ~preview_tip_path and ~plan_tip_path.
+target_link_libraries(helix_rod_ros helix_rod_manipulation helix_rod_core ${catkin_LIBRARIES})
 add_dependencies(helix_rod_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
 # The plain node and the nodelet (nodelet_plugins.xml, exported in package.xml) share RodNode.
@@ -70,7 +72,7 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 install(DIRECTORY launch rviz config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 catkin_install_python(PROGRAMS scripts/load_sweep.py scripts/static_frames.py scripts/demo_labels.py
-  scripts/roslaunch_until.py scripts/tip_path.py scripts/snap_sweep.py
+  scripts/roslaunch_until.py scripts/tip_path.py scripts/snap_sweep.py scripts/manipulation_demo.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # --- Benchmarks and the error-vs-runtime report (bench/ owns its own CMakeLists) -------------------

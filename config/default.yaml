@@ -29,3 +29,6 @@ change_tolerance: 0.0    # [m] a new load that moves the shape less than this re
 display_rate: 30.0       # [Hz] most ~centerline and ~markers messages a second (0: every load)
 lod_pixels: 1000.0       # on-screen size of the whole rod assumed by the tube's level of detail (0: off)
 boundary: free           # free: a ~wrench gives a free rod's helices; clamped: a dead load on a cantilever
+density: 0.0             # [kg/m^3] for the gravity number and sag estimate of every configuration (0: not given)
+grip_frame: ""           # a gripper's tf frame whose pose the held tip follows (empty: off)
+follow_rate: 50.0        # [Hz] grip_frame lookups a second

@@ -27,6 +27,9 @@
   <arg name="lod_pixels" default="" doc="level of detail: on-screen size of the rod [px], [0, 100000], 0: off"/>
   <arg name="initial_force" default="" doc="optional initial load [N], e.g. '[0, 0, 10]'"/>
   <arg name="initial_torque" default="" doc="optional initial torque about the tip [N m], e.g. '[1, 0, 0]'"/>
+  <arg name="grip_frame" default="" doc="a gripper's tf frame the held tip follows (empty: the YAML's, off)"/>
+  <arg name="follow_rate" default="" doc="[Hz] grip_frame lookups a second, (0, 1000]"/>
+  <arg name="density" default="" doc="[kg/m^3] for the gravity estimate, [0, 1e6], 0: not given"/>
 
   <node pkg="helix_rod" type="helix_rod_node" name="$(arg node_name)" output="$(arg output)" required="true">
     <rosparam command="load" file="$(arg config)"/>
@@ -52,6 +55,9 @@
     <param if="$(eval lod_pixels != '')" name="lod_pixels" value="$(arg lod_pixels)" type="double"/>
     <rosparam if="$(eval initial_force != '')" param="initial_force" subst_value="true">$(arg initial_force)</rosparam>
     <rosparam if="$(eval initial_torque != '')" param="initial_torque" subst_value="true">$(arg initial_torque)</rosparam>
+    <param if="$(eval grip_frame != '')" name="grip_frame" value="$(arg grip_frame)" type="str"/>
+    <param if="$(eval follow_rate != '')" name="follow_rate" value="$(arg follow_rate)" type="double"/>
+    <param if="$(eval density != '')" name="density" value="$(arg density)" type="double"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find helix_rod)/rviz/helix_rod.rviz"/>

@@ -82,3 +82,7 @@ string stability_note      # why the verdict is UNKNOWN, or which test gave it
 bool snapped               # the followed equilibrium lost stability; this is the stable one it snapped to
 
 float64 pipeline_time      # [s] from the start of the input's callback to the publication of this message
+
+# Gravity, which the closed form leaves out (docs/manipulation.md §5); both 0 when ~density is 0 (not given).
+float64 gravity_number     # w L^3 / A: the rod's weight per length w = rho g pi d^2/4 against its stiffness
+float64 gravity_sag        # estimated sag relative to L: gamma/384 held at both ends, gamma/8 otherwise (one end)

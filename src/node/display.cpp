@@ -44,6 +44,13 @@ void Display::show(FollowOutcome&& o, const RodConfiguration::ConstPtr& config, 
   path_stale_ = markers_stale_ = true;
 }
 
+void Display::relabel(const RodConfiguration::ConstPtr& config) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!have_) return;
+  config_ = config;
+  markers_stale_ = true;
+}
+
 bool Display::take(bool forced, Frame* f, double* wait) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!have_) return false;

@@ -71,33 +71,58 @@ bool FrameResolver::toLoad(const ConstantsInput& c, Load* load, std::string* err
   return true;
 }
 
+double FrameResolver::listenerAge(double* timeout) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!listener_) {
+    listener_ = std::make_unique<tf2_ros::TransformListener>(buffer_);
+    listener_start_ = ros::WallTime::now();
+  }
+  *timeout = timeout_;
+  return (ros::WallTime::now() - listener_start_).toSec();
+}
+
+bool FrameResolver::lookup(const std::string& frame, const ros::Time& time, double timeout, const std::string& what,
+                           Pose* T, ros::Time* stamp, std::string* error) {
+  try {
+    const geometry_msgs::TransformStamped t = buffer_.lookupTransform(base_, frame, time, ros::Duration(timeout));
+    Eigen::Quaterniond q;
+    tf2::fromMsg(t.transform.rotation, q);
+    T->orientation = q.normalized();
+    T->position = fromMsg(t.transform.translation);
+    if (stamp) *stamp = t.header.stamp;
+    return true;
+  } catch (const tf2::TransformException& e) {
+    *error = "cannot express " + what + " of frame '" + frame + "' in '" + base_ + "': " + e.what();
+    return false;
+  }
+}
+
 bool FrameResolver::lookupToBase(const std::string& frame, const ros::Time& stamp, const std::string& what, Pose* T,
                                  std::string* error) {
   if (inBaseFrame(frame)) {
     *T = Pose{};
     return true;
   }
-  double timeout;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!listener_) {
-      listener_ = std::make_unique<tf2_ros::TransformListener>(buffer_);
-      listener_start_ = ros::WallTime::now();
-    }
-    // While the new listener's buffer fills (latched /tf_static, the next /tf messages), wait a little longer.
-    timeout = std::max(timeout_, kFirstLookupWait - (ros::WallTime::now() - listener_start_).toSec());
-  }
-  try {
-    const geometry_msgs::TransformStamped t = buffer_.lookupTransform(base_, frame, stamp, ros::Duration(timeout));
-    Eigen::Quaterniond q;
-    tf2::fromMsg(t.transform.rotation, q);
-    T->orientation = q.normalized();
-    T->position = fromMsg(t.transform.translation);
+  double timeout = 0.0;
+  // While the new listener's buffer fills (latched /tf_static, the next /tf messages), wait a little longer.
+  const double age = listenerAge(&timeout);
+  timeout = std::max(timeout, kFirstLookupWait - age);
+  return lookup(frame, stamp, timeout, what, T, nullptr, error);
+}
+
+bool FrameResolver::latestToBase(const std::string& frame, Pose* T, ros::Time* stamp, std::string* error,
+                                 bool* warming_up) {
+  *warming_up = false;
+  if (inBaseFrame(frame)) {
+    *T = Pose{};
+    *stamp = ros::Time();
     return true;
-  } catch (const tf2::TransformException& e) {
-    *error = "cannot express " + what + " of frame '" + frame + "' in '" + base_ + "': " + e.what();
-    return false;
   }
+  double timeout = 0.0;
+  const double age = listenerAge(&timeout);
+  if (lookup(frame, ros::Time(0), 0.0, "the pose", T, stamp, error)) return true;
+  *warming_up = age < kFirstLookupWait;
+  return false;
 }
 
 bool FrameResolver::checkedPose(const geometry_msgs::Pose& m, Pose* out, std::string* error) {

@@ -83,34 +83,84 @@ void addRodMarkers(const DrawableShape& shape, const NodeParameters& p, const st
   }
 }
 
-void addGhostMarkers(const std::vector<Ghost>& ghosts, const NodeParameters& p, const std_msgs::Header& h,
-                     visualization_msgs::MarkerArray* arr) {
-  // Thin tubes (0.4 of the diameter, 8 sides, translucent): stable green, unstable red (README "Stability").
-  static const std::vector<double> kStable{0.2, 0.8, 0.3, 0.45}, kUnstable{0.9, 0.15, 0.15, 0.45};
+const std::vector<double>& tintColour(Tint t) {
+  static const std::vector<double> kStable{0.2, 0.8, 0.3, 0.45}, kLimit{1.0, 0.6, 0.1, 0.45},
+      kUnstable{0.9, 0.15, 0.15, 0.45};
+  return t == Tint::STABLE ? kStable : t == Tint::LIMIT ? kLimit : kUnstable;
+}
+
+void addTintedTubes(const std::vector<TintedShape>& shapes, const NodeParameters& p, const std_msgs::Header& h,
+                    const std::string& ns, visualization_msgs::MarkerArray* arr) {
+  // Thin tubes (0.4 of the diameter, 8 sides, translucent), or a line when thinner than a pixel.
   const double d = 0.4 * p.rod.diameter;
   const SceneOptions o = sceneOptions(p, p.rod.diameter);
   int id = 0;
-  for (const Ghost& g : ghosts) {
+  for (const TintedShape& g : shapes) {
     if (!g.shape) continue;
     const std::size_t n = std::min<std::size_t>(pathSamples(*g.shape, o), 400);
     std::vector<CenterlineSample> samples;
     g.shape->sample(std::max<std::size_t>(n, 2), &samples);
     visualization_msgs::Marker m;
-    const std::vector<double>& rgba = g.stable ? kStable : kUnstable;
+    const std::vector<double>& rgba = tintColour(g.tint);
     if (p.lod_pixels > 0.0 && p.lod_pixels * 0.5 * d / p.rod.length < 1.0) {
-      toLineMarker(samples, h, "branches", id++, d, rgba, &m);
+      toLineMarker(samples, h, ns, id++, d, rgba, &m);
     } else {
       std::vector<Vec3> vertices;
       buildTube(samples, 0.5 * d, 8, &vertices, nullptr, true);
-      toTubeMarker(vertices, h, "branches", id++, rgba, &m);
+      toTubeMarker(vertices, h, ns, id++, rgba, &m);
     }
     arr->markers.push_back(std::move(m));
   }
 }
 
+void addGhostMarkers(const std::vector<Ghost>& ghosts, const NodeParameters& p, const std_msgs::Header& h,
+                     visualization_msgs::MarkerArray* arr) {
+  // Stable green, unstable red (README "Stability").
+  std::vector<TintedShape> shapes;
+  shapes.reserve(ghosts.size());
+  for (const Ghost& g : ghosts) shapes.push_back({g.shape, g.stable ? Tint::STABLE : Tint::UNSTABLE});
+  addTintedTubes(shapes, p, h, "branches", arr);
+}
+
+void addTipPathMarkers(const std::vector<Vec3>& points, const std::vector<Tint>& tints, const std::vector<bool>& marked,
+                       double width, const std_msgs::Header& h, const std::string& ns,
+                       visualization_msgs::MarkerArray* arr) {
+  if (points.empty()) return;
+  std::vector<CenterlineSample> samples(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) samples[i].position = points[i];
+  visualization_msgs::Marker line;
+  toLineMarker(samples, h, ns, 0, width, {1.0, 1.0, 1.0, 1.0}, &line);
+  for (const Tint t : tints) {
+    const std::vector<double>& c = tintColour(t);
+    std_msgs::ColorRGBA rgba;
+    rgba.r = c[0];
+    rgba.g = c[1];
+    rgba.b = c[2];
+    rgba.a = 1.0;
+    line.colors.push_back(rgba);
+  }
+  if (line.colors.size() != line.points.size()) line.colors.clear();
+  arr->markers.push_back(std::move(line));
+  visualization_msgs::Marker marks;
+  std::vector<CenterlineSample> at;
+  for (std::size_t i = 0; i < points.size() && i < marked.size(); ++i)
+    if (marked[i]) at.push_back(samples[i]);
+  if (at.empty()) return;
+  toLineMarker(at, h, ns + "_marks", 0, width, tintColour(Tint::UNSTABLE), &marks);
+  marks.type = visualization_msgs::Marker::SPHERE_LIST;
+  marks.scale.x = marks.scale.y = marks.scale.z = 4.0 * width;
+  marks.color.a = 1.0;
+  arr->markers.push_back(std::move(marks));
+}
+
 std::string labelText(const RodConfiguration& c) {
   std::ostringstream os;
   os.precision(3);
+  if (c.status == RodConfiguration::INVALID_INPUT || c.status == RodConfiguration::NO_EQUILIBRIUM) {
+    // A refused gripper pose: the rod shown is the last equilibrium; the reason's first clause says why.
+    const std::string why = c.message.substr(0, c.message.find(':'));
+    os << "not followed (" << why << "); ";
+  }
   if (c.boundary != RodConfiguration::BOUNDARY_FREE) {
     const Vec3 n = fromMsg(c.base_wrench.force), m = fromMsg(c.base_wrench.torque);
     os << (c.boundary == RodConfiguration::BOUNDARY_CLAMPED ? "clamped, dead tip load" : "held at both ends")

@@ -14,8 +14,17 @@ RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
       tf_(pnh_, params),
       display_(pnh_, name_, params),
       service_(pnh_, name_, params_, frames_),
-      follower_(params.rod, followerOptions(params)) {
+      follower_(params.rod, followerOptions(params)),
+      preview_(pnh_, name_, params_, frames_, [this] { return followerCopy(); }),
+      plan_(pnh_, name_, params_, frames_, [this] { return followerCopy(); }),
+      grip_(pnh_, frames_, params, [this](const Pose& tip, const ros::Time& stamp,
+                                          const std::string& frame) { applyGripPose(tip, stamp, frame); },
+            [this](const std::string& why) { reject(why); }) {
   config_pub_ = pnh_.advertise<RodConfiguration>("configuration", 1, true);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    updateGravity(params);
+  }
   wrench_sub_ = subscribeInput<geometry_msgs::WrenchStamped>("wrench");
   axial_sub_ = subscribeInput<AxialLoad>("axial_load");
   constants_sub_ = subscribeConstants(pnh_, "constants", 1, ros::TransportHints().tcpNoDelay(),
@@ -47,6 +56,7 @@ RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
 
 RodNode::~RodNode() {
   // Stop the callbacks that use this object before its members go.
+  grip_.stop();
   reconfigure_.reset();
   tf_.stop();
   display_.stop();
@@ -55,6 +65,8 @@ RodNode::~RodNode() {
   constants_sub_.shutdown();
   tip_pose_sub_.shutdown();
   service_.shutdown();
+  preview_.shutdown();
+  plan_.shutdown();
 }
 
 template <class Message>
@@ -89,17 +101,69 @@ bool RodNode::applyLoad(const Load& load, const ros::Time& stamp, std::string* e
   return true;
 }
 
+void RodNode::applyGripPose(const Pose& tip, const ros::Time& stamp, const std::string& frame) {
+  const Clock::time_point t0 = Clock::now();
+  std::string why;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    FollowOutcome o = follower_.follow(Load::tipPose(tip));
+    if (o.ok) {
+      logWarning(o);
+      if (!o.unchanged) publish(std::move(o), stamp, t0);
+    } else {
+      const char* what = o.taut ? "the gripper has pulled the rod taut"
+                         : o.error_status == Status::NO_EQUILIBRIUM
+                             ? "the rod cannot follow the gripper (a fold with nothing stable to snap to)"
+                             : "the rod cannot follow the gripper";
+      why = std::string(what) + ": grip_frame '" + frame + "': " + o.error + "; the rod stays at its last equilibrium";
+      publishRefusal(o, why, stamp);
+    }
+  }
+  if (!why.empty()) reject(why);
+  tf_.flush();
+  display_.request();
+}
+
+RodFollower RodNode::followerCopy() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return follower_;
+}
+
+void RodNode::publishRefusal(const FollowOutcome& o, const std::string& why, const ros::Time& stamp) {
+  if (!last_config_) return;  // nothing shown yet: the warning says it all
+  const RodConfiguration::Ptr cfg = boost::make_shared<RodConfiguration>(*last_config_);
+  cfg->header.stamp = stamp.isZero() ? ros::Time::now() : stamp;
+  cfg->status = static_cast<uint8_t>(o.error_status);
+  cfg->message = why;
+  cfg->snapped = cfg->branch_lost = false;
+  config_pub_.publish(cfg);
+  last_config_ = cfg;
+  display_.relabel(cfg);
+}
+
+void RodNode::updateGravity(const NodeParameters& p) {
+  const GravityEstimate g = gravityEstimate(p.rod, p.density);
+  if (g.gravity_number != gravity_.gravity_number || g.given != gravity_.given) gravity_warned_ = false;
+  gravity_ = g;
+  if (g.beyond_bound && !gravity_warned_) {
+    ROS_WARN("%s: density %g kg/m^3: %s", name_.c_str(), p.density, g.note.c_str());
+    gravity_warned_ = true;
+  }
+}
+
 void RodNode::publish(FollowOutcome&& o, const ros::Time& stamp, Clock::time_point t0) {
   std_msgs::Header header;
   header.stamp = stamp.isZero() ? ros::Time::now() : stamp;
   header.frame_id = frames_.baseFrame();
   have_outcome_ = true;
+  applyGravity(gravity_, &o.report);
   // Published as a shared pointer: an in-process subscriber (nodelet) gets it without a copy, and the display
   // keeps it for the label.
   const RodConfiguration::Ptr cfg =
       boost::make_shared<RodConfiguration>(toConfigurationMsg(std::move(o.report), header));
   cfg->pipeline_time = secondsSince(t0);
   config_pub_.publish(cfg);
+  last_config_ = cfg;
   tf_.update(o.tip, o.axis, header.stamp);
   display_.show(std::move(o), cfg, header);
   diagnostics_.ok("solved");
@@ -151,6 +215,7 @@ bool RodNode::applyParameters(const NodeParameters& next, std::string* why) {
       }
     }
     params_.set(next);
+    updateGravity(next);
     frames_.setTimeout(next.tf_timeout);
     tf_.configure(next);
     redraw = resolved || (changed & kLevelRedraw);
@@ -162,6 +227,7 @@ bool RodNode::applyParameters(const NodeParameters& next, std::string* why) {
       tf_.refresh(ros::Time::now());  // renamed frames, or publish_tf switched on
     }
   }
+  grip_.configure(next);  // after the lock: stopping its timer waits for a tick, which may wait for the lock
   tf_.flush();
   if (redraw) display_.request(true);
   if (resolved || redraw)

@@ -23,6 +23,11 @@ bool SolveService::fail(const std::string& why, const std_msgs::Header& header, 
   return true;  // the service call itself succeeds; success=false carries the error
 }
 
+RodConfiguration SolveService::configuration(RodReport r, const Context& c) const {
+  applyGravity(c.gravity, &r);
+  return toConfigurationMsg(std::move(r), c.header);
+}
+
 bool SolveService::call(SolveRod::Request& req, SolveRod::Response& res) {
   Context c;
   c.t0 = Clock::now();
@@ -42,6 +47,7 @@ bool SolveService::call(SolveRod::Request& req, SolveRod::Response& res) {
                     ": valid range is 0 (node default) or [2, 100000]",
                 c.header, res);
   c.rod = Rod::fromParameters(rp);
+  c.gravity = gravityEstimate(rp, c.params.density);
   c.rules.compute_stability = c.params.compute_stability;
   c.rules.prefer_stable = c.params.prefer_stable;
   c.rules.sampling = sceneOptions(c.params, rp.diameter);
@@ -96,7 +102,7 @@ bool SolveService::helix(const SolveRod::Request& req, const std::string& method
   }
   if (!sol.ok()) return fail(std::string(toString(sol.status)) + ": " + sol.message, c.header, res);
   const HelixAnswer answer = answerHelix(c.rod, sol, c.rod_parameters.diameter, method, iterations, c.rules);
-  for (const RodReport& r : answer.branches) res.branches.push_back(toConfigurationMsg(r, c.header));
+  for (const RodReport& r : answer.branches) res.branches.push_back(configuration(r, c));
   const HelixShape shape(sol.branches[answer.selected]);
   std::vector<CenterlineSample> samples;
   shape.sample(req.samples != 0 ? req.samples : pathSamples(shape, c.rules.sampling), &samples);
@@ -113,7 +119,7 @@ bool SolveService::constants(const SolveRod::Request& req, const Context& c, Sol
                                             core::EllipticConstants{req.a, req.l, req.m, req.p}, req.samples, c.rules);
   res.message = a.message;
   if (!a.ok) return false;
-  res.configuration = toConfigurationMsg(a.report, c.header);
+  res.configuration = configuration(a.report, c);
   res.configuration.pipeline_time = secondsSince(c.t0);
   res.branches.assign(1, res.configuration);
   const EllipticConfiguration& cf = a.configuration;
@@ -156,7 +162,7 @@ bool SolveService::clamped(const SolveRod::Request& req, const Context& c, Solve
   if (sol.status == Status::INVALID_INPUT) return invalid(sol.message);
   const ClampedTarget* settle = req.mode == Req::BASE_WRENCH ? nullptr : &target;
   ClampedAnswer a = answerClamped(c.rod, c.rod_parameters.diameter, std::move(sol), boundary, settle, c.rules);
-  for (const RodReport& r : a.branches) res.branches.push_back(toConfigurationMsg(r, c.header));
+  for (const RodReport& r : a.branches) res.branches.push_back(configuration(r, c));
   res.message = a.message;
   if (!a.ok) {
     res.success = false;

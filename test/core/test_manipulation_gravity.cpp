@@ -147,5 +147,25 @@ TEST(ManipulationGravity, TheBoundAndTheInputs) {
   EXPECT_TRUE(gravityEstimate(p, 1.01 * rho_edge).beyond_bound);
 }
 
+// What every configuration reports (RodConfiguration gravity_number, gravity_sag): the estimate's number, and the
+// sag of how that configuration is held.
+TEST(ManipulationGravity, EveryConfigurationReportsTheNumberAndTheSagOfItsBoundary) {
+  const GravityEstimate g = gravityEstimate(steelRod(), 7850.0);
+  ASSERT_TRUE(g.given);
+  RodReport held, cantilever, free_rod, none;
+  held.boundary = Boundary::BOTH_CLAMPED;
+  cantilever.boundary = Boundary::CLAMPED;
+  applyGravity(g, &held);
+  applyGravity(g, &cantilever);
+  applyGravity(g, &free_rod);
+  EXPECT_DOUBLE_EQ(held.gravity_number, g.gravity_number);
+  EXPECT_DOUBLE_EQ(held.gravity_sag, g.gravity_number / 384.0);
+  EXPECT_DOUBLE_EQ(cantilever.gravity_sag, g.gravity_number / 8.0);
+  EXPECT_DOUBLE_EQ(free_rod.gravity_sag, g.gravity_number / 8.0);
+  applyGravity(gravityEstimate(steelRod(), 0.0), &none);  // no density: nothing reported
+  EXPECT_EQ(none.gravity_number, 0.0);
+  EXPECT_EQ(none.gravity_sag, 0.0);
+}
+
 }  // namespace
 }  // namespace helix_rod

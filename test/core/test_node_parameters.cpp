@@ -39,8 +39,8 @@ TEST(NodeParameters, DefaultsAreValidAndEveryParameterIsInOneTable) {
   Names names;
   const NodeParameters defaults;
   forEachParameter(names, defaults);
-  EXPECT_EQ(names.all.size(), 32u);
-  EXPECT_EQ(names.live, 28);  // all but base_frame, tube_color, initial_force, initial_torque
+  EXPECT_EQ(names.all.size(), 35u);
+  EXPECT_EQ(names.live, 31);  // all but base_frame, tube_color, initial_force, initial_torque
 }
 
 TEST(NodeParameters, InvalidValuesNameTheParameterAndItsRange) {
@@ -139,4 +139,34 @@ TEST(NodeParameters, CoreOptionsComeFromTheParameters) {
   EXPECT_DOUBLE_EQ(s.chord_tolerance, 0.02 * 1e-3);
   EXPECT_EQ(s.tube_sides, p.tube_sides);
   EXPECT_DOUBLE_EQ(s.lod_pixels, p.lod_pixels);
+}
+
+// Issue 18: the gripper following (grip_frame, follow_rate) and the density of the gravity estimate.
+TEST(NodeParameters, GripFrameFollowRateAndDensity) {
+  const NodeParameters d;
+  EXPECT_EQ(d.grip_frame, "");  // off
+  EXPECT_DOUBLE_EQ(d.follow_rate, 50.0);
+  EXPECT_DOUBLE_EQ(d.density, 0.0);  // not given
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.grip_frame = "gripper"; }), "");
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.grip_frame = "/gripper"; }),
+            "invalid parameter ~grip_frame = '/gripper': empty (off) or a tf2 frame id without leading '/' or spaces");
+  for (const char* own : {"rod_base", "rod_tip", "rod_axis"})
+    EXPECT_EQ(invalid([own](NodeParameters& p) { p.grip_frame = own; }).rfind("invalid parameter ~grip_frame", 0), 0u)
+        << own;
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.follow_rate = 0.0; }),
+            "invalid parameter ~follow_rate = 0: valid range is (0, 1000] Hz");
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.follow_rate = 1000.0; }), "");
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.density = -1.0; }),
+            "invalid parameter ~density = -1: valid range is [0, 1e6] kg/m^3");
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.density = NAN; }),
+            "invalid parameter ~density = nan: valid range is [0, 1e6] kg/m^3");
+  NodeParameters q = d;
+  q.grip_frame = "gripper";
+  EXPECT_EQ(changedLevels(d, q), kLevelGrip);
+  q = d;
+  q.follow_rate = 10.0;
+  EXPECT_EQ(changedLevels(d, q), kLevelGrip);
+  q = d;
+  q.density = 7850.0;
+  EXPECT_EQ(changedLevels(d, q), kLevelNextUse);
 }

@@ -40,6 +40,9 @@ TEST(Parameters, ToConfigAndFromConfigCopyEveryLiveParameter) {
   p.tf_timeout = 1.0;
   p.tip_frame = "t";
   p.axis_frame = "a";
+  p.grip_frame = "g";
+  p.follow_rate = 25.0;
+  p.density = 7850.0;
   HelixRodConfig c{};
   toConfig(p, &c);
   EXPECT_EQ(c.diameter, 0.002);

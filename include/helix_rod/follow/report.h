@@ -60,6 +60,8 @@ struct RodReport {
   double conjugate_point = 0.0, stability_margin = 0.0;
   std::string stability_note;
   bool snapped = false;
+  /// Gravity (manipulation/gravity.h; 0 when no density is given): w L^3 / A and the estimated sag relative to L.
+  double gravity_number = 0.0, gravity_sag = 0.0;
 };
 
 /// The RodReport fields a HelixBranch has under the same name (helixReport copies them).
@@ -80,7 +82,7 @@ struct RodReport {
   X(axial_force) X(axial_moment) X(twist_moment) X(tension) X(a) X(l) X(m) X(p) X(roots) X(residual) X(solve_time) \
   X(method) X(beta) X(energy) X(fold) X(fold_measure) X(branch_lost) X(length) X(diameter) X(bending_strain)       \
   X(self_contact) X(contact_distance) X(k2) X(period) X(rho_min) X(rho_max) X(conjugate_point) X(stability_margin) \
-  X(stability_note) X(snapped)
+  X(stability_note) X(snapped) X(gravity_number) X(gravity_sag)
 
 /// A helix branch of a rod of diameter @p diameter: every field of the branch, self-contact in closed form
 /// (helixSelfContact), the base wrench n(0) = F, m(0) = M + r(L) x F, boundary FREE, method "direct", no verdict.

@@ -71,6 +71,12 @@ struct Ghost {
 struct FollowOutcome {
   bool ok = false;          ///< false: rejected (error says why), the state is as before
   std::string error;
+  /// When rejected: INVALID_INPUT (bad input: NaN, a tip pose the rod cannot reach) or NO_EQUILIBRIUM (the path
+  /// reaches a fold and nothing stable was found to snap to).
+  Status error_status = Status::INVALID_INPUT;
+  /// Rejected because the held tip is at least L from the base (farther, or at full reach with a turned frame):
+  /// the gripper has pulled the rod taut.
+  bool taut = false;
   bool unchanged = false;   ///< ok, but the shape moved less than change_tolerance: publish nothing
   RodReport report;         ///< the configuration: verdict, branch_lost, snapped, the note in message
   bool helix = false;       ///< a helix branch (then `branch`; shape is null and made when drawn: drawable())
@@ -78,6 +84,8 @@ struct FollowOutcome {
   std::shared_ptr<const DrawableShape> shape;  ///< what to draw (not a helix)
   /// The clamped equilibrium (a cantilever's or a rod held at both ends, per report.boundary); null otherwise.
   std::shared_ptr<const ClampedEquilibrium> clamped;
+  /// Clamped loads: the snap rule's answer (the verdict, snapped, the equilibrium left behind and its verdict).
+  SettledRod settled;
   Pose tip;                 ///< the tip frame (tf tip_frame)
   Pose axis;                ///< the axis frame (tf axis_frame, frames.h)
   std::vector<Ghost> ghosts;
@@ -106,6 +114,13 @@ class RodFollower {
    * equilibria of the old rod (the cantilever's also of the old boundary) are dropped unless just re-solved.
    */
   FollowOutcome reconfigure(const core::RodParameters& rod, const FollowerOptions& opt, bool* resolved);
+
+  /**
+   * @brief The rod held at both ends in @p e (an equilibrium of this rod, e.g. a plan's start), as if it had just
+   * been published with verdict @p s: the next tip pose continues from it. The helix and the cantilever followed
+   * stay as they were. Ignored (false) when @p e is not an equilibrium.
+   */
+  bool holdAt(const ClampedEquilibrium& e, Stability s);
 
   const Load& lastLoad() const { return last_load_; }  ///< the last accepted load (NONE before the first)
   const Rod& rod() const { return rod_; }

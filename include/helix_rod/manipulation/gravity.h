@@ -9,6 +9,7 @@
 
 #include <string>
 
+#include "helix_rod/follow/report.h"
 #include "helix_rod/material.h"
 
 namespace helix_rod {
@@ -44,5 +45,9 @@ struct GravityEstimate {
  */
 GravityEstimate gravityEstimate(const core::RodParameters& rod, double density, double g = kStandardGravity,
                                 double bound = kGravitySagBound);
+
+/// The estimate's fields of a configuration: gravity_number, and gravity_sag by how @p r is held (sag_held for
+/// BOTH_CLAMPED, sag_cantilever for a rod held by one end: CLAMPED and the free rod's helices). 0 when not given.
+void applyGravity(const GravityEstimate& g, RodReport* r);
 
 }  // namespace helix_rod

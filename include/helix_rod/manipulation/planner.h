@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,10 @@ struct PlanOptions {
   int max_refinements = 12;     ///< preview mismatches resolved by inserting chart midpoints, at most this often
   VerdictFunction verdict;      ///< empty: bothEndsVerdict (a faster verdict drops in here)
   TipJacobianFunction jacobian; ///< empty: tipJacobian (an exact chart derivative drops in here)
+  /// The quasi-static check of the gripper path (step 5 of planTipPath): empty = previewTipPath(rod, start, tips,
+  /// limits), a node with the default rules; a node passes the preview of a copy of its own follower held at the
+  /// start, so that the plan is checked against what that node will do.
+  std::function<PathPreview(const std::vector<Pose>& tips)> preview;
 };
 
 /// Why a plan failed.

@@ -1,9 +1,10 @@
 /**
  * @file tip_path.h
  * @brief Previewing a gripper path: the equilibria a quasi-static rod held at both ends passes through when its
- * tip is carried through a list of poses, each one handled exactly as the node handles a ~tip_pose message
- * (continuation from the last held equilibrium, then the snap rule settleClamped), with every snap, the largest
- * bending strain, self-contact and a `safe` verdict. ROS-free and OMPL-free. docs/manipulation.md §1.
+ * tip is carried through a list of poses, each one handled by a copy of the node's own follower (RodFollower, as
+ * for a ~tip_pose message or a grip_frame pose: continuation from the last held equilibrium, then the snap rule),
+ * so that the preview and the node cannot disagree; with every snap, the largest bending strain, self-contact and
+ * a `safe` verdict. ROS-free and OMPL-free. docs/manipulation.md §1.
  */
 #pragma once
 
@@ -13,6 +14,7 @@
 
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/general.h"
+#include "helix_rod/follow/rod_follower.h"
 #include "helix_rod/manipulation/chart_validity.h"
 #include "helix_rod/material.h"
 #include "helix_rod/stability/clamped_stability.h"
@@ -39,30 +41,12 @@ struct HeldStart {
 /// The tip pose of a start (the straight rod: (L, 0, 0), identity).
 Pose startTipPose(const Rod& rod, const HeldStart& start);
 
-/// One held tip pose, handled as the node handles ~tip_pose (followTipPose).
-struct TipFollowStep {
-  bool ok = false;  ///< an equilibrium at the pose; false: the rod keeps its previous state (status says why)
-  Status status = Status::INVALID_INPUT;  ///< INVALID_INPUT (e.g. farther than L), NO_EQUILIBRIUM, or the answer's
-  std::string message;                    ///< the continuation's message, and the snap note
-  bool cold = false;                      ///< solved from the straight rod (no previous, or a symmetric previous)
-  ClampedEquilibrium equilibrium;         ///< where the rod rests (ok)
-  SettledRod settled;                     ///< the snap rule's answer: verdict, snapped, the equilibrium left behind
-};
-
 /**
- * @brief What the node does with one ~tip_pose (src/node/rod_node.cpp, solveInput TIP_POSE and clampedOutcome, with
- * the defaults compute_stability and prefer_stable true): with no @p previous, or a previous symmetric about x
- * (tip on the x axis, turned about x only: its equilibria form a circle), solveClampedPose from the straight rod,
- * else continueClampedPose from @p previous; no search for other equilibria (find_others false); then
- * settleClamped (the rod snaps when the followed equilibrium is unstable or the path reaches a fold), with
- * @p previous_stable wording its note. INVALID_INPUT and a fold with nothing stable to snap to leave ok false (the
- * node keeps its last state).
+ * @brief The follower a node with the default parameters (params/node_parameters.h) and rod @p rod holds after
+ * @p start: fresh for the straight rod (its first tip pose is solved from the straight rod), else holding
+ * start.equilibrium (RodFollower::holdAt; an UNKNOWN start.stability is computed, BOTH_CLAMPED).
  */
-TipFollowStep followTipPose(const Rod& rod, const ClampedEquilibrium* previous, bool previous_stable,
-                            const Pose& tip);
-
-/// A tip pose symmetric about the base tangent x (on the x axis, turned about x only, to 1e-9).
-bool symmetricAboutBaseAxis(const Pose& tip, double length);
+RodFollower heldFollower(const core::RodParameters& rod, const HeldStart& start);
 
 /// One pose of a previewed path.
 struct PreviewedPose {
@@ -75,6 +59,11 @@ struct PreviewedPose {
   double strain = 0.0;             ///< its bending strain kappa_max d / 2
   SelfContact contact;             ///< heldSelfContact
   bool snapped = false;            ///< the rod snapped on the way to this pose
+  /// The shape moved less than the follower's change_tolerance: the node publishes nothing, the rod stays.
+  bool unchanged = false;
+  /// What the node publishes for this pose (the follower's report: RodConfiguration's fields, with the verdict);
+  /// when the rod stays (!ok, unchanged), the report of where it stays, with this pose's status and message.
+  RodReport report;
 };
 
 /// A snap on the previewed path.
@@ -111,10 +100,21 @@ struct PathPreview {
 };
 
 /**
- * @brief The quasi-static path of a rod held at both ends whose tip is carried through @p tips (base frame), from
- * @p start: followTipPose for each pose in turn (from the straight rod, the first pose is solved cold, as the
- * node's first ~tip_pose). Every snap is reported (index, from, to, energy released). @p rod is validated (an
- * invalid one gives an empty, unsafe preview with the reason).
+ * @brief What a node holding @p follower does when its held tip is carried through @p tips (base frame): each pose
+ * fed to this copy of the follower in turn (RodFollower::follow of a TIP_POSE load, its rules and options as they
+ * are: the continuation from the held equilibrium, the snap rule, change_tolerance), so the answer is the node's
+ * by construction. The rod starts where the follower holds it (heldRod(); none: the straight rod, and the first
+ * pose is solved from it, as a node's first ~tip_pose). Every snap is reported (index, from, to, energy released).
+ * A pose the follower refuses (INVALID_INPUT, e.g. farther than L, or a fold with nothing stable to snap to)
+ * leaves the rod where it was; a pose whose shape moves less than change_tolerance too (the node publishes
+ * nothing). The verdicts are the follower's (UNKNOWN with compute_stability false: then nothing is safe).
+ */
+PathPreview previewTipPath(RodFollower follower, const std::vector<Pose>& tips,
+                           const HeldRodLimits& limits = HeldRodLimits());
+
+/**
+ * @brief The same for a node with the default parameters and rod @p rod, from @p start (heldFollower). @p rod is
+ * validated (an invalid one gives an empty, unsafe preview with the reason).
  */
 PathPreview previewTipPath(const core::RodParameters& rod, const HeldStart& start, const std::vector<Pose>& tips,
                            const HeldRodLimits& limits = HeldRodLimits());

@@ -61,6 +61,13 @@ struct NodeParameters {
   std::string boundary = "free";
   std::vector<double> initial_force;   ///< optional [N] (3 values): solved at start-up
   std::vector<double> initial_torque;  ///< optional [N m] (3 values)
+  /// A gripper in tf: the node looks up base_frame -> grip_frame at follow_rate and holds the tip there (a
+  /// CLAMPED_POSE continued from the last held equilibrium; its axes are the material frame, x = d3). Empty: off.
+  std::string grip_frame;
+  double follow_rate = 50.0;  ///< [Hz] grip_frame lookups a second, (0, 1000]
+  /// [kg/m^3] the rod's density, [0, 1e6]: every configuration reports the gravity number and the estimated sag
+  /// (manipulation/gravity.h); 0: not given.
+  double density = 0.0;
 };
 
 /// What a change of a parameter makes the node do: the bits of its cfg/HelixRod.cfg level. 0: not live.
@@ -70,7 +77,8 @@ enum ParameterLevel : std::uint32_t {
   kLevelRedraw = 4,    ///< the drawing: Path and markers drawn again
   kLevelTf = 8,        ///< the rod's tf frames: sent again
   kLevelTfTimer = 16,  ///< the period of the tf re-broadcast
-  kLevelNextUse = 32,  ///< read where it is used next (display_rate, tf_timeout)
+  kLevelNextUse = 32,  ///< read where it is used next (display_rate, tf_timeout, density)
+  kLevelGrip = 64,     ///< the gripper following: the grip timer takes the new frame and rate
 };
 
 /// What a parameter must satisfy besides its range.
@@ -81,6 +89,7 @@ enum class ParameterRule : std::uint8_t {
   BOUNDARY,  ///< "free" or "clamped"
   RGBA,      ///< 4 values in [0, 1]
   VECTOR3,   ///< empty or 3 finite values
+  OPTIONAL_FRAME,  ///< empty (off) or a tf2 frame id as FRAME
 };
 
 /// One row of a parameter table.
@@ -121,6 +130,7 @@ void rodTable(V&& v, P&... p) {
   v(spec("poisson_ratio", kLevelRod, ParameterRule::ROD), p.rod.poisson_ratio...);
   v(spec("diameter", kLevelRod, ParameterRule::ROD), p.rod.diameter...);
   v(spec("length", kLevelRod, ParameterRule::ROD), p.rod.length...);
+  v(spec("density", kLevelNextUse, 0, 1e6, "[0, 1e6] kg/m^3"), p.density...);
 }
 
 /// The group "load": what a ~wrench means.
@@ -181,6 +191,14 @@ void framesTable(V&& v, P&... p) {
   v(parameter_tables::spec("axis_frame", kLevelTf, ParameterRule::FRAME), p.axis_frame...);
 }
 
+/// The group "grip": following a gripper frame in tf.
+template <class V, class... P>
+void gripTable(V&& v, P&... p) {
+  using namespace parameter_tables;
+  v(spec("grip_frame", kLevelGrip, ParameterRule::OPTIONAL_FRAME), p.grip_frame...);
+  v(spec("follow_rate", kLevelGrip, 0, 1000, "(0, 1000] Hz", true), p.follow_rate...);
+}
+
 /// Read once at start-up (not live): the base frame, the tube's colour, the initial load.
 template <class V, class... P>
 void startupTable(V&& v, P&... p) {
@@ -202,6 +220,7 @@ void forEachParameter(V&& v, P&... p) {
   outputsTable(v, p...);
   tolerancesTable(v, p...);
   framesTable(v, p...);
+  gripTable(v, p...);
   startupTable(v, p...);
 }
 

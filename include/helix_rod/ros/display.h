@@ -38,6 +38,9 @@ class Display {
   /// The latest outcome, its published configuration (for the label) and header: stale on both topics. Nothing
   /// is drawn here (called under the caller's lock, in the order of the outcomes).
   void show(FollowOutcome&& o, const RodConfiguration::ConstPtr& config, const std_msgs::Header& header);
+  /// The shape shown stays, its label becomes @p config's (a refused gripper pose: the reason): the markers are
+  /// stale again. Under the caller's lock, like show().
+  void relabel(const RodConfiguration::ConstPtr& config);
   /// Draws the stale, watched topics now if due (or @p forced), else arms the one-shot display timer. Not under the
   /// caller's lock.
   void request(bool forced = false);

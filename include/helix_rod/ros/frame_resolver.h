@@ -51,6 +51,14 @@ class FrameResolver {
   bool lookupToBase(const std::string& frame, const ros::Time& stamp, const std::string& what, Pose* T,
                     std::string* error);
 
+  /**
+   * @brief The latest rigid transform base_frame <- @p frame (tf's latest common time of the whole chain, so that
+   * both ends may move), without waiting: for a timer that asks again at its next tick. @p stamp is the
+   * transform's time. False: @p error says why; @p warming_up true while the listener is younger than
+   * kFirstLookupWait (its buffer still filling: not worth a warning).
+   */
+  bool latestToBase(const std::string& frame, Pose* T, ros::Time* stamp, std::string* error, bool* warming_up);
+
   /// A pose message checked: finite, a unit quaternion (within kQuaternionTolerance; then normalised).
   static bool checkedPose(const geometry_msgs::Pose& m, Pose* out, std::string* error);
   /// How far a unit quaternion may be off unit length before a pose is refused.
@@ -58,6 +66,11 @@ class FrameResolver {
 
  private:
   bool inBaseFrame(const std::string& frame) const { return frame.empty() || frame == base_; }
+  /// Starts the listener if needed; the seconds since it started (mutex_ taken here) and the timeout in force.
+  double listenerAge(double* timeout);
+  /// buffer_'s transform into a pose (and its stamp).
+  bool lookup(const std::string& frame, const ros::Time& time, double timeout, const std::string& what, Pose* T,
+              ros::Time* stamp, std::string* error);
 
   const std::string base_;
   tf2_ros::Buffer buffer_;

@@ -8,6 +8,8 @@
 #include <std_msgs/Header.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,6 +40,27 @@ void addRodMarkers(const DrawableShape& shape, const NodeParameters& p, const st
 /// The ghosts (ns "branches"): thin translucent tubes, 0.4 of the diameter, green stable, red unstable.
 void addGhostMarkers(const std::vector<Ghost>& ghosts, const NodeParameters& p, const std_msgs::Header& h,
                      visualization_msgs::MarkerArray* arr);
+
+/// The colours of ghosts and previews (translucent): green stable (within the limits), orange stable but outside a
+/// limit (margin, strain, self-contact), red unstable or snapping.
+enum class Tint : std::uint8_t { STABLE, LIMIT, UNSTABLE };
+const std::vector<double>& tintColour(Tint t);
+
+/// A shape drawn as a ghost, with its tint.
+struct TintedShape {
+  std::shared_ptr<const DrawableShape> shape;
+  Tint tint = Tint::STABLE;
+};
+
+/// Ghost tubes (0.4 of the diameter, 8 sides; a line below a pixel) of @p shapes in namespace @p ns, ids from 0.
+void addTintedTubes(const std::vector<TintedShape>& shapes, const NodeParameters& p, const std_msgs::Header& h,
+                    const std::string& ns, visualization_msgs::MarkerArray* arr);
+
+/// A gripper path: one LINE_STRIP through @p points, @p width [m] wide, vertex i in the colour of @p tints[i]; and
+/// one SPHERE_LIST (ns + "_marks", 4 widths across) at the points whose @p marked flag is set, in red.
+void addTipPathMarkers(const std::vector<Vec3>& points, const std::vector<Tint>& tints, const std::vector<bool>& marked,
+                       double width, const std_msgs::Header& h, const std::string& ns,
+                       visualization_msgs::MarkerArray* arr);
 
 /// The label's text: radius, turns and load (helix), the range of rho (general), |n| and |m(0)| (clamped).
 std::string labelText(const RodConfiguration& c);

@@ -5,10 +5,11 @@
  *        the body of both the plain node (helix_rod_node) and the nodelet (helix_rod/RodNodelet).
  *
  * The rooms (docs/architecture.md): parameters (ros/parameters.h over params/node_parameters.h), FrameResolver
- * (inputs into the base frame), RodFollower (core: what the rod is doing), TfOutput, Display (Path and markers at
- * display_rate, only when watched), Diagnostics, SolveService (~solve). Each owns its lock; RodNode's own lock
- * keeps the follower and the order of publication together, so that the latched configuration, tf and the drawing
- * always show the follower's latest state.
+ * (inputs into the base frame), GripFollower (a gripper frame in tf as the held tip), RodFollower (core: what the
+ * rod is doing), TfOutput, Display (Path and markers at display_rate, only when watched), Diagnostics,
+ * SolveService (~solve), PreviewService (~preview_tip_path, on a copy of the follower), PlanService
+ * (~plan_tip_path). Each owns its lock; RodNode's own lock keeps the follower and the order of publication
+ * together, so that the latched configuration, tf and the drawing always show the follower's latest state.
  */
 #pragma once
 
@@ -26,11 +27,15 @@
 #include "helix_rod/HelixRodConfig.h"
 #include "helix_rod/SolveRod.h"  // the generated messages before the core (helix_rod::RodParameters)
 #include "helix_rod/follow/rod_follower.h"
+#include "helix_rod/manipulation/gravity.h"
 #include "helix_rod/ros/constants_topic.h"
 #include "helix_rod/ros/diagnostics.h"
 #include "helix_rod/ros/display.h"
 #include "helix_rod/ros/frame_resolver.h"
+#include "helix_rod/ros/grip_follower.h"
 #include "helix_rod/ros/parameters.h"
+#include "helix_rod/ros/plan_service.h"
+#include "helix_rod/ros/preview_service.h"
 #include "helix_rod/ros/solve_service.h"
 #include "helix_rod/ros/tf_output.h"
 
@@ -54,6 +59,18 @@ class RodNode {
    */
   bool applyLoad(const Load& load, const ros::Time& stamp, std::string* error, Clock::time_point t0 = Clock::now());
 
+  /**
+   * @brief A gripper's pose from tf (GripFollower) as the held tip: applyLoad of a TIP_POSE. A refused pose keeps
+   * the rod at its last equilibrium and says why there too: the last configuration is published again with the
+   * refusal's status (INVALID_INPUT, or NO_EQUILIBRIUM at a fold with nothing stable) and the reason ("the gripper
+   * has pulled the rod taut" for a tip farther than L), its label shows it; then the throttled warning and
+   * /diagnostics.
+   */
+  void applyGripPose(const Pose& tip, const ros::Time& stamp, const std::string& frame);
+
+  /// A copy of the follower as it is now (under the node's lock): what the services ask "what if" of.
+  RodFollower followerCopy();
+
   /// Validates @p next and applies it atomically (a changed rod re-solves the current load, a changed drawing
   /// redraws). False, with the reason in @p why and nothing changed, when a value is invalid or the current load has
   /// no equilibrium on the new settings.
@@ -74,6 +91,10 @@ class RodNode {
   void logWarning(const FollowOutcome& o) const;
   void reject(const std::string& what);
   void reconfigureCallback(HelixRodConfig& config, uint32_t level);
+  /// The last configuration again, with a refused gripper pose's status and reason (mutex_ held).
+  void publishRefusal(const FollowOutcome& o, const std::string& why, const ros::Time& stamp);
+  /// The gravity estimate of @p p, warned about once when beyond its bound (mutex_ held).
+  void updateGravity(const NodeParameters& p);
 
   ros::NodeHandle pnh_;
   const std::string name_;  ///< for logs and diagnostics: the private namespace
@@ -84,10 +105,16 @@ class RodNode {
   Display display_;
   SolveService service_;
 
-  std::mutex mutex_;  ///< the follower and the order of publication
+  std::mutex mutex_;  ///< the follower and the order of publication; gravity_, last_config_
   RodFollower follower_;
   bool have_outcome_ = false;
+  GravityEstimate gravity_;       ///< of the rod and density in force (copied into every configuration)
+  bool gravity_warned_ = false;   ///< for the rod and density in force
+  RodConfiguration::ConstPtr last_config_;  ///< the last configuration published
   ros::Publisher config_pub_;
+  PreviewService preview_;
+  PlanService plan_;
+  GripFollower grip_;  ///< last: its timer may call applyGripPose as soon as it exists
 
   ros::Subscriber wrench_sub_, axial_sub_, constants_sub_, tip_pose_sub_;
   boost::recursive_mutex reconfigure_mutex_;

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "helix_rod/SolveRod.h"
+#include "helix_rod/manipulation/gravity.h"
 #include "helix_rod/ros/frame_resolver.h"
 #include "helix_rod/ros/parameters.h"
 
@@ -33,6 +34,7 @@ class SolveService {
     core::RodParameters rod_parameters;
     Rod rod;
     RuleOptions rules;
+    GravityEstimate gravity;  ///< of the request's rod with the node's density
     std_msgs::Header header;
     Clock::time_point t0;
   };
@@ -44,6 +46,8 @@ class SolveService {
   bool constants(const SolveRod::Request& req, const Context& c, SolveRod::Response& res);
   /// CLAMPED_WRENCH, CLAMPED_POSE, BASE_WRENCH; false with the reason in res.message for INVALID_INPUT.
   bool clamped(const SolveRod::Request& req, const Context& c, SolveRod::Response& res);
+  /// The configuration message of @p r, with the gravity estimate.
+  RodConfiguration configuration(RodReport r, const Context& c) const;
   /// success false with @p why (the call itself succeeds).
   bool fail(const std::string& why, const std_msgs::Header& header, SolveRod::Response& res) const;
 

@@ -125,6 +125,16 @@ void RodFollower::commit(const FollowOutcome& o, const Load& load) {
   stability_ = o.report.stability;
 }
 
+bool RodFollower::holdAt(const ClampedEquilibrium& e, Stability s) {
+  if (!e.ok() || !e.rod.ok) return false;
+  held_ = std::make_shared<const ClampedEquilibrium>(e);
+  published_clamped_ = held_;
+  have_branch_ = false;
+  stability_ = s;
+  last_load_ = Load::tipPose(e.tip_pose);
+  return true;
+}
+
 FollowOutcome RodFollower::reconfigure(const core::RodParameters& rod, const FollowerOptions& opt, bool* resolved) {
   *resolved = false;
   FollowOutcome out;
@@ -177,6 +187,7 @@ FollowOutcome RodFollower::helixOutcome(const Solution& sol, const Load& load, b
   FollowOutcome out;
   if (!sol.ok()) {
     out.error = std::string(toString(sol.status)) + ": " + sol.message;
+    out.error_status = sol.status;
     return out;
   }
   HelixChoice c;
@@ -317,7 +328,13 @@ FollowOutcome RodFollower::tipPoseOutcome(const Load& load, bool fresh) {
   ClampedSolution sol = cold ? solveClampedPose(rod_, load.tip, co) : continueClampedPose(rod_, *held_, load.tip, co);
   if (cold && !fresh && held_ && sol.ok())
     sol.selected.message += " (the previous pose is symmetric about x: no direction to continue from it)";
-  return clampedOutcome(std::move(sol), Boundary::BOTH_CLAMPED, "tip pose " + poseText(load.tip), cold, load);
+  FollowOutcome out =
+      clampedOutcome(std::move(sol), Boundary::BOTH_CLAMPED, "tip pose " + poseText(load.tip), cold, load);
+  // At or beyond full reach only the straight rod along x fits (and only with a twist about x): anything else is
+  // a tip pulled farther than the rod reaches.
+  out.taut = !out.ok && out.error_status == Status::INVALID_INPUT && load.tip.position.allFinite() &&
+             load.tip.position.norm() >= rod_.length * (1.0 - 1e-12);
+  return out;
 }
 
 FollowOutcome RodFollower::clampedOutcome(ClampedSolution sol, Boundary boundary, const std::string& what,
@@ -328,12 +345,14 @@ FollowOutcome RodFollower::clampedOutcome(ClampedSolution sol, Boundary boundary
     out.error = what + ": INVALID_INPUT: " + sol.message;
     return out;
   }
-  const SettledRod settled = settleOrLabel(rod_, &sol, ClampedTarget{both, load.force, load.torque, load.tip}, opt_,
-                                           stability_ == Stability::STABLE);
+  out.settled = settleOrLabel(rod_, &sol, ClampedTarget{both, load.force, load.torque, load.tip}, opt_,
+                              stability_ == Stability::STABLE);
+  const SettledRod& settled = out.settled;
   const std::string& note = settled.note;
   if (!sol.ok()) {
     // The continuation cannot get through (a fold) and no stable equilibrium was found to snap to: the last good
     // state stays.
+    out.error_status = Status::NO_EQUILIBRIUM;
     out.error = what + ": NO_EQUILIBRIUM: " + sol.message + (fresh ? "" : " (continued from the last equilibrium)") +
                 "; keeping the last equilibrium" + (note.empty() ? "" : " (" + note + ")");
     return out;

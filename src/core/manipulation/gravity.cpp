@@ -40,4 +40,9 @@ GravityEstimate gravityEstimate(const core::RodParameters& rod, double density, 
   return out;
 }
 
+void applyGravity(const GravityEstimate& g, RodReport* r) {
+  r->gravity_number = g.given ? g.gravity_number : 0.0;
+  r->gravity_sag = !g.given ? 0.0 : r->boundary == Boundary::BOTH_CLAMPED ? g.sag_held : g.sag_cantilever;
+}
+
 }  // namespace helix_rod

@@ -344,7 +344,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
     for (const ChartCheck& c : points) tips.push_back(c.equilibrium.tip_pose);
     tips.front() = start_tip;
     tips.back() = goal_pose;
-    out.preview = previewTipPath(params, start, tips, opt.limits);
+    out.preview = opt.preview ? opt.preview(tips) : previewTipPath(params, start, tips, opt.limits);
     std::size_t bad_index = 0;
     for (std::size_t i = 1; i < points.size() && !bad_index; ++i)
       if (!out.preview.poses[i].ok || !samePoint(chartPoint(rod, out.preview.poses[i].equilibrium), points[i].x))

@@ -6,6 +6,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include "helix_rod/follow/answers.h"
+#include "helix_rod/params/node_parameters.h"
+
 namespace helix_rod {
 namespace {
 
@@ -22,16 +25,17 @@ void unsafe(PathPreview* p, std::size_t i, const std::string& why) {
   p->reason = "pose " + std::to_string(i) + ": " + why;
 }
 
-/// The snap of step @p st at pose @p i (st.settled.snapped).
-SnapEvent snapEvent(const Rod& rod, std::size_t i, const TipFollowStep& st) {
+/// The snap of the outcome @p o at pose @p i (o.settled.snapped).
+SnapEvent snapEvent(const Rod& rod, std::size_t i, const FollowOutcome& o) {
+  const SettledRod& st = o.settled;
   SnapEvent ev;
   ev.index = i;
-  ev.from = st.settled.left;
-  ev.from_verdict = st.settled.left_verdict;
-  ev.from_at_target = st.settled.left_at_target;
-  ev.to = st.equilibrium;
-  ev.to_verdict = st.settled.verdict;
-  ev.note = st.settled.note;
+  ev.from = st.left;
+  ev.from_verdict = st.left_verdict;
+  ev.from_at_target = st.left_at_target;
+  ev.to = *o.clamped;
+  ev.to_verdict = st.verdict;
+  ev.note = st.note;
   ev.energy_released = ev.from.energy - ev.to.energy;
   if (ev.from_at_target) return ev;
   // The snap happened at the fold's pose, on the way: the energy released there is the fold equilibrium's minus
@@ -55,13 +59,29 @@ SnapEvent snapEvent(const Rod& rod, std::size_t i, const TipFollowStep& st) {
   return ev;
 }
 
-}  // namespace
-
-bool symmetricAboutBaseAxis(const Pose& p, double length) {
-  const double tol = 1e-9;
-  return std::hypot(p.position.y(), p.position.z()) <= tol * length &&
-         std::hypot(p.orientation.y(), p.orientation.z()) <= tol;
+/// The report of where the rod rests when it stays (a refused or unchanged pose): @p last with this pose's
+/// status and message.
+RodReport stayingReport(const RodReport& last, Status status, const std::string& message) {
+  RodReport r = last;
+  r.status = status;
+  r.message = message;
+  r.snapped = r.branch_lost = false;
+  return r;
 }
+
+/// The checks of `safe` at pose @p i (the rod's state after it).
+void judge(PathPreview* out, std::size_t i, const PreviewedPose& pp, const HeldRodLimits& limits) {
+  const StabilityVerdict& verdict = pp.verdict;
+  if (verdict.stability != Stability::STABLE)
+    unsafe(out, i, std::string("the equilibrium is ") + toString(verdict.stability) + " (" + verdict.note + ")");
+  else if (!(verdict.margin >= limits.min_margin))
+    unsafe(out, i, "margin " + num(verdict.margin) + " below the limit " + num(limits.min_margin));
+  if (pp.contact.contact && !limits.allow_self_contact) unsafe(out, i, "the rod touches itself");
+  if (!(pp.strain <= limits.max_strain))
+    unsafe(out, i, "bending strain " + num(pp.strain) + " above the limit " + num(limits.max_strain));
+}
+
+}  // namespace
 
 Pose startTipPose(const Rod& rod, const HeldStart& start) {
   if (!start.straight) return start.equilibrium.tip_pose;
@@ -70,77 +90,91 @@ Pose startTipPose(const Rod& rod, const HeldStart& start) {
   return p;
 }
 
-TipFollowStep followTipPose(const Rod& rod, const ClampedEquilibrium* previous, bool previous_stable,
-                            const Pose& tip) {
-  TipFollowStep out;
-  ClampedOptions co;
-  co.find_others = false;
-  out.cold = previous == nullptr || symmetricAboutBaseAxis(previous->tip_pose, rod.length);
-  ClampedSolution sol = out.cold ? solveClampedPose(rod, tip, co) : continueClampedPose(rod, *previous, tip, co);
-  out.status = sol.status;
-  out.message = sol.message;
-  if (sol.status == Status::INVALID_INPUT) return out;
-  out.settled = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip}, previous_stable);
-  out.status = sol.status;
-  if (!out.settled.note.empty()) out.message = out.settled.note + (out.message.empty() ? "" : "; " + out.message);
-  out.ok = sol.ok();
-  if (out.ok) out.equilibrium = sol.selected;
-  return out;
+RodFollower heldFollower(const core::RodParameters& params, const HeldStart& start) {
+  NodeParameters defaults;
+  defaults.rod = params;
+  RodFollower f(params, followerOptions(defaults));
+  if (!start.straight) {
+    Stability s = start.stability;
+    if (s == Stability::UNKNOWN)
+      s = clampedStability(f.rod(), start.equilibrium, StabilityBoundary::BOTH_CLAMPED).stability;
+    f.holdAt(start.equilibrium, s);
+  }
+  return f;
 }
 
-PathPreview previewTipPath(const core::RodParameters& params, const HeldStart& start, const std::vector<Pose>& tips,
-                           const HeldRodLimits& limits) {
+namespace {
+
+/// Where the previewed rod rests: its equilibrium, verdict and the report the node last published of it.
+struct PreviewState {
+  ClampedEquilibrium current;
+  StabilityVerdict verdict;
+  RodReport report;
+};
+
+/// Pose @p tip after the follower's outcome @p o: the state moves on (an equilibrium) or stays (refused, unchanged).
+PreviewedPose previewedPose(const Pose& tip, const FollowOutcome& o, PreviewState* st) {
+  PreviewedPose pp;
+  pp.tip = tip;
+  pp.ok = o.ok;
+  if (!o.ok) {
+    pp.status = o.error_status;
+    pp.message = o.error;
+    pp.report = stayingReport(st->report, o.error_status, o.error);
+  } else if (o.unchanged) {
+    pp.unchanged = true;
+    pp.status = st->report.status;
+    pp.message = "the shape moves less than change_tolerance: the node publishes nothing, the rod stays";
+    pp.report = stayingReport(st->report, st->report.status, pp.message);
+  } else {
+    st->current = *o.clamped;
+    st->verdict = o.settled.verdict;
+    st->report = o.report;
+    pp.status = o.report.status;
+    pp.message = o.report.message;
+    pp.report = o.report;
+    pp.snapped = o.settled.snapped;
+  }
+  pp.equilibrium = st->current;
+  pp.verdict = st->verdict;
+  return pp;
+}
+
+}  // namespace
+
+PathPreview previewTipPath(RodFollower follower, const std::vector<Pose>& tips, const HeldRodLimits& limits) {
   const auto t0 = std::chrono::steady_clock::now();
   PathPreview out;
+  const core::RodParameters& params = follower.rodParameters();
   const std::string bad = validate(params);
   if (!bad.empty()) {
     out.reason = bad;
     return out;
   }
-  const Rod rod = Rod::fromParameters(params);
-  // The rod's current state: the start (the straight rod is the chart's origin).
-  ClampedEquilibrium current = start.straight ? clampedEquilibrium(clampedRod(rod, Vec3::Zero(), Vec3::Zero()))
-                                              : start.equilibrium;
-  StabilityVerdict verdict = clampedStability(rod, current, StabilityBoundary::BOTH_CLAMPED);
-  bool have_previous = !start.straight;
-  bool previous_stable = start.straight ? false
-                                        : (start.stability == Stability::UNKNOWN ? verdict.stability
-                                                                                 : start.stability) == Stability::STABLE;
+  const Rod& rod = follower.rod();
+  // The rod's current state: the held equilibrium, else the straight rod (the chart's origin).
+  PreviewState st;
+  st.current = follower.heldRod() ? *follower.heldRod() : clampedEquilibrium(clampedRod(rod, Vec3::Zero(), Vec3::Zero()));
+  st.verdict = clampedStability(rod, st.current, StabilityBoundary::BOTH_CLAMPED);
+  std::vector<CenterlineSample> samples;
+  st.report = sampledClampedReport(st.current, Boundary::BOTH_CLAMPED, params.diameter, follower.options().sampling,
+                                   &samples);
+  applyVerdict(st.verdict, &st.report);
   out.min_margin = tips.empty() ? 0.0 : 1e300;
   for (std::size_t i = 0; i < tips.size(); ++i) {
-    const TipFollowStep st = followTipPose(rod, have_previous ? &current : nullptr, previous_stable, tips[i]);
-    PreviewedPose pp;
-    pp.tip = tips[i];
-    pp.ok = st.ok;
-    pp.status = st.status;
-    pp.message = st.message;
-    if (st.ok) {
-      current = st.equilibrium;
-      verdict = st.settled.verdict;
-      have_previous = true;
-      previous_stable = verdict.stability == Stability::STABLE;
-    } else {
-      unsafe(&out, i, std::string("no equilibrium (") + toString(st.status) + "): " + st.message);
-    }
-    pp.equilibrium = current;
-    pp.verdict = verdict;
-    pp.strain = 0.5 * current.max_curvature * params.diameter;
-    pp.contact = heldSelfContact(current.rod, params.diameter);
-    pp.snapped = st.ok && st.settled.snapped;
+    const FollowOutcome o = follower.follow(Load::tipPose(tips[i]));
+    PreviewedPose pp = previewedPose(tips[i], o, &st);
+    pp.strain = 0.5 * st.current.max_curvature * params.diameter;
+    pp.contact = heldSelfContact(st.current.rod, params.diameter);
+    if (!o.ok) unsafe(&out, i, std::string("no equilibrium (") + toString(o.error_status) + "): " + o.error);
     if (pp.snapped) {
-      out.snaps.push_back(snapEvent(rod, i, st));
-      unsafe(&out, i, "the rod snaps (" + st.settled.note + ")");
+      out.snaps.push_back(snapEvent(rod, i, o));
+      unsafe(&out, i, "the rod snaps (" + o.settled.note + ")");
     }
-    if (verdict.stability != Stability::STABLE)
-      unsafe(&out, i, std::string("the equilibrium is ") + toString(verdict.stability) + " (" + verdict.note + ")");
-    else if (!(verdict.margin >= limits.min_margin))
-      unsafe(&out, i, "margin " + num(verdict.margin) + " below the limit " + num(limits.min_margin));
-    if (pp.contact.contact && !limits.allow_self_contact) unsafe(&out, i, "the rod touches itself");
-    if (!(pp.strain <= limits.max_strain))
-      unsafe(&out, i, "bending strain " + num(pp.strain) + " above the limit " + num(limits.max_strain));
+    judge(&out, i, pp, limits);
     out.max_strain = std::max(out.max_strain, pp.strain);
     out.self_contact = out.self_contact || pp.contact.contact;
-    if (st.ok) out.min_margin = std::min(out.min_margin, verdict.margin);
+    if (o.ok) out.min_margin = std::min(out.min_margin, st.verdict.margin);
     out.poses.push_back(std::move(pp));
   }
   if (out.min_margin > 1e299) out.min_margin = 0.0;
@@ -148,6 +182,17 @@ PathPreview previewTipPath(const core::RodParameters& params, const HeldStart& s
   if (tips.empty()) out.reason = "no tip poses";
   out.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+PathPreview previewTipPath(const core::RodParameters& params, const HeldStart& start, const std::vector<Pose>& tips,
+                           const HeldRodLimits& limits) {
+  const std::string bad = validate(params);
+  if (!bad.empty()) {
+    PathPreview out;
+    out.reason = bad;
+    return out;
+  }
+  return previewTipPath(heldFollower(params, start), tips, limits);
 }
 
 }  // namespace helix_rod

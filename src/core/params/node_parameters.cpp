@@ -24,9 +24,13 @@ struct FieldCheck {
   void operator()(const ParameterSpec&, bool) {}
   void operator()(const ParameterSpec& s, const std::string& v) {
     if (!error.empty()) return;
-    if (s.rule == ParameterRule::FRAME && (v.empty() || v[0] == '/' || v.find(' ') != std::string::npos))
+    const bool bad_id = v.empty() || v[0] == '/' || v.find(' ') != std::string::npos;
+    if (s.rule == ParameterRule::FRAME && bad_id)
       error = "invalid parameter ~" + std::string(s.name) + " = '" + v +
               "': a non-empty tf2 frame id without leading '/' or spaces";
+    if (s.rule == ParameterRule::OPTIONAL_FRAME && !v.empty() && bad_id)
+      error = "invalid parameter ~" + std::string(s.name) + " = '" + v +
+              "': empty (off) or a tf2 frame id without leading '/' or spaces";
     if (s.rule == ParameterRule::BOUNDARY && v != "free" && v != "clamped")
       error = "invalid parameter ~boundary = '" + v +
               "': \"free\" (a wrench gives the helices of a free rod) or \"clamped\" (a dead load on a cantilever)";
@@ -65,6 +69,11 @@ std::string validateParameters(const NodeParameters& p) {
   if (!check.error.empty()) return check.error;
   if (p.tip_frame == p.base_frame || p.axis_frame == p.base_frame || p.axis_frame == p.tip_frame)
     return "parameters ~base_frame, ~tip_frame and ~axis_frame must be three different frames";
+  if (!p.grip_frame.empty() &&
+      (p.grip_frame == p.base_frame || p.grip_frame == p.tip_frame || p.grip_frame == p.axis_frame))
+    return "invalid parameter ~grip_frame = '" + p.grip_frame +
+           "': the gripper's frame must differ from ~base_frame, ~tip_frame and ~axis_frame (the node broadcasts "
+           "the last two)";
   if (p.max_samples < p.min_samples) return rangeError("max_samples", p.max_samples, "[min_samples, 100000]");
   if (p.initial_force.empty() != p.initial_torque.empty())
     return "parameters ~initial_force and ~initial_torque must be given together";
