@@ -13,7 +13,7 @@
   <arg name="loops" default="0" doc="runs to the goal: 0 forever (back and forth), else that many"/>
   <arg name="hold" default="2.0" doc="[s] pause after each stage"/>
   <arg name="rate" default="10.0" doc="[Hz] gripper steps a second"/>
-  <arg name="steps" default="50" doc="poses of the straight gripper motion previewed"/>
+  <arg name="steps" default="5" doc="poses of the straight gripper motion previewed (0.045 L apart)"/>
   <arg name="goal" default="[0.8, 0.1, 0.0]" doc="the goal tip position [L] (the issue's example)"/>
   <arg name="goal_rotation" default="[0.0, 0.0, 0.0]" doc="rotation vector of the goal's tip frame [rad]"/>
   <arg name="print" default="false" doc="print every gripper step"/>

@@ -21,7 +21,7 @@ Private parameters (SI units; positions in units of L):
   ~node [-] the rod's node ("helix_rod");  ~world [-] the fixed frame ("world");  ~gripper [-] the gripper's frame
   ("gripper");  ~adapter_rpy [rad] gripper -> grip_frame rotation ([0, -pi/2, 0]);  ~goal [L] ([0.8, 0.1, 0.0]);
   ~goal_rotation [rad] rotation vector of the goal's frame ([0, 0, 0]);  ~steps [-] poses of the straight preview
-  (50);  ~rate [Hz] gripper steps a second (10);  ~hold [s] pause after each
+  (5);  ~rate [Hz] gripper steps a second (10);  ~hold [s] pause after each
   stage (0);  ~loops [-] 0: forever (back and forth), else that many (1);  ~timeout [s] wait for one answer (10);
   ~print [-] print every step (false).
 Each stage prints a line "[stage] ..." (scripts/manipulation_strip.sh takes its pictures there).
@@ -211,7 +211,7 @@ class Demo:
         rpy = [float(x) for x in rospy.get_param("~adapter_rpy", [0.0, -math.pi / 2, 0.0])]
         goal = [float(x) for x in rospy.get_param("~goal", [0.8, 0.1, 0.0])]
         rot = [float(x) for x in rospy.get_param("~goal_rotation", [0.0, 0.0, 0.0])]
-        self.steps = int(rospy.get_param("~steps", 50))
+        self.steps = int(rospy.get_param("~steps", 5))
         self.rate = float(rospy.get_param("~rate", 10.0))
         self.hold = float(rospy.get_param("~hold", 0.0))
         self.loops = int(rospy.get_param("~loops", 1))
@@ -219,9 +219,9 @@ class Demo:
         self.printing = bool(rospy.get_param("~print", False))
         if len(rpy) != 3 or len(goal) != 3 or len(rot) != 3:
             raise BadParameter("~adapter_rpy, ~goal and ~goal_rotation need 3 values each")
-        if not (self.L > 0 and self.steps >= 2 and self.rate > 0 and self.hold >= 0 and self.loops >= 0 and
+        if not (self.L > 0 and self.steps >= 1 and self.rate > 0 and self.hold >= 0 and self.loops >= 0 and
                 self.timeout > 0):
-            raise BadParameter("need steps >= 2, rate > 0, hold >= 0, loops >= 0, timeout > 0")
+            raise BadParameter("need steps >= 1, rate > 0, hold >= 0, loops >= 0, timeout > 0")
         if not math.sqrt(sum(g * g for g in goal)) < 1.0:
             raise BadParameter("the goal must lie within the rod's reach (|goal| < 1 L)")
         self.adapter = Pose((0, 0, 0), from_rpy(*rpy))

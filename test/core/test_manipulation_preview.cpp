@@ -17,45 +17,6 @@ namespace {
 
 using namespace manipulation_testing;  // NOLINT: the shared checks of the manipulation tests
 
-/// The branch an independent natural-parameter continuation follows along pose(f), f from 0: shooting over the
-/// Cosserat integrator from the previous solution, steps halved where it fails or jumps, until the steps fall
-/// below 1e-7 (the fold) or f reaches f_end.
-struct FineBranch {
-  std::vector<double> f;
-  std::vector<Vec3> n, m;
-  double fold = -1.0;  ///< the last f reached when the steps collapsed (-1: reached f_end)
-};
-
-FineBranch fineContinuation(const Rod& rod, const Vec3& n0, const Vec3& m0, const std::function<Pose(double)>& pose,
-                            double f_end, double df0) {
-  FineBranch b;
-  b.f = {0.0};
-  b.n = {n0};
-  b.m = {m0};
-  ShootingOptions o;
-  o.ode.abs_tol = o.ode.rel_tol = 1e-12;
-  o.tolerance = 1e-11;
-  double df = df0;
-  while (b.f.back() < f_end) {
-    if (df < 1e-7) {
-      b.fold = b.f.back();
-      break;
-    }
-    const double f1 = std::min(f_end, b.f.back() + df);
-    const ShootingResult r = shootClampedPose(rod, pose(f1), b.n.back(), b.m.back(), o);
-    const double jump = (chartPoint(rod, r.base_force, r.base_moment) - chartPoint(rod, b.n.back(), b.m.back())).norm();
-    if (!r.converged || jump > 0.5) {
-      df *= 0.5;
-      continue;
-    }
-    b.f.push_back(f1);
-    b.n.push_back(r.base_force);
-    b.m.push_back(r.base_moment);
-    df = std::min(df0, 2.0 * df);
-  }
-  return b;
-}
-
 // A rod held with its tip at (0.6, 0.3, 0.1) L, in the stable equilibrium bent with m(0).z < 0; the gripper then
 // turns about z by -1.5 rad in 40 equal steps without moving. Somewhere on the way the equilibrium followed by
 // the quasi-static rod reaches a fold and the rod snaps.

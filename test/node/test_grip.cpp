@@ -25,6 +25,7 @@
 #include "helix_rod/params/node_parameters.h"
 #include "helix_rod/reference/cosserat.h"
 #include "helix_rod/reference/discrete_rod.h"
+#include "helix_rod/reference/shooting.h"
 
 namespace {
 
