@@ -17,7 +17,9 @@
   <arg name="goal" default="[0.8, 0.1, 0.0]" doc="the goal tip position [L] (the issue's example)"/>
   <arg name="goal_rotation" default="[0.0, 0.0, 0.0]" doc="rotation vector of the goal's tip frame [rad]"/>
   <arg name="print" default="false" doc="print every gripper step"/>
+  <arg name="stop_after" default="" doc="stay at this stage (start, preview, plan, following, goal); empty: run on"/>
   <arg name="follow_rate" default="50.0" doc="[Hz] the node's grip_frame lookups"/>
+  <arg name="labels" default="false" doc="the node's label above the rod"/>
   <arg name="rviz_config" default="$(find helix_rod)/rviz/manipulation.rviz"/>
 
   <include file="$(find helix_rod)/launch/helix_rod.launch">
@@ -29,6 +31,7 @@
     <arg name="density" value="7850.0"/>
     <arg name="grip_frame" value="rod_grip"/>
     <arg name="follow_rate" value="$(arg follow_rate)"/>
+    <arg name="publish_labels" value="$(arg labels)"/>
   </include>
 
   <!-- world -> rod_base (the fixed base), gripper -> rod_grip (the README's adapter: x of rod_grip = z of the
@@ -47,6 +50,7 @@
     <param name="rate" value="$(arg rate)"/>
     <param name="steps" value="$(arg steps)"/>
     <param name="print" value="$(arg print)"/>
+    <param name="stop_after" value="$(arg stop_after)"/>
     <rosparam param="goal" subst_value="true">$(arg goal)</rosparam>
     <rosparam param="goal_rotation" subst_value="true">$(arg goal_rotation)</rosparam>
     <rosparam param="adapter_rpy">[0.0, -1.5707963267948966, 0.0]</rosparam>

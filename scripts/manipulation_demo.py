@@ -23,8 +23,9 @@ Private parameters (SI units; positions in units of L):
   ~goal_rotation [rad] rotation vector of the goal's frame ([0, 0, 0]);  ~steps [-] poses of the straight preview
   (5);  ~rate [Hz] gripper steps a second (10);  ~hold [s] pause after each
   stage (0);  ~loops [-] 0: forever (back and forth), else that many (1);  ~timeout [s] wait for one answer (10);
-  ~print [-] print every step (false).
-Each stage prints a line "[stage] ..." (scripts/manipulation_strip.sh takes its pictures there).
+  ~print [-] print every step (false);  ~stop_after [-] a stage name (start, preview, plan, following, goal): stay
+  there, the gripper held, until shut down (scripts/manipulation_strip.sh takes its pictures so; "": run on).
+Each stage prints a line "[stage] <name>: ..." .
 Exit status: 0 when every stage did what it says; 1 when one did not (the straight motion does not snap, no plan,
 the plan is not safe, the rod did not follow); 2 on invalid parameters.
 """
@@ -48,6 +49,10 @@ class Failed(Exception):
 
 class BadParameter(Exception):
     pass
+
+
+class Stopped(Exception):
+    """Raised after ~stop_after's stage once the node is shut down."""
 
 
 # --- quaternions (x, y, z, w) -------------------------------------------------------------------------------------
@@ -217,6 +222,9 @@ class Demo:
         self.loops = int(rospy.get_param("~loops", 1))
         self.timeout = float(rospy.get_param("~timeout", 10.0))
         self.printing = bool(rospy.get_param("~print", False))
+        self.stop_after = str(rospy.get_param("~stop_after", ""))
+        if self.stop_after not in ("", "start", "preview", "plan", "following", "goal"):
+            raise BadParameter("~stop_after: start, preview, plan, following, goal or empty")
         if len(rpy) != 3 or len(goal) != 3 or len(rot) != 3:
             raise BadParameter("~adapter_rpy, ~goal and ~goal_rotation need 3 values each")
         if not (self.L > 0 and self.steps >= 1 and self.rate > 0 and self.hold >= 0 and self.loops >= 0 and
@@ -258,6 +266,10 @@ class Demo:
 
     def stage(self, text):
         say("[stage] " + text)
+        if text.split(":", 1)[0] == self.stop_after:
+            say("[stage] holding here (stop_after) until shut down")
+            rospy.spin()
+            raise Stopped()
         if self.hold > 0:
             rospy.sleep(self.hold)
 
@@ -280,9 +292,10 @@ class Demo:
             raise Failed("the straight gripper motion to the goal was expected to snap, the preview says %s" %
                          (res.reason or "safe"))
         i = res.snap_indices[0]
-        self.stage("preview: the straight gripper motion snaps at pose %d of %d (path fraction %.3f), releasing "
-                   "%.4g J; %d snaps in all; not done" % (i + 1, self.steps, (i + 1.0) / self.steps,
-                                                           res.energy_released[0], len(res.snap_indices)))
+        energy = ("releasing %.4g J" % res.energy_released[0] if res.snap_same_pose[0] else
+                  "jumping to another shape (its energy is known at the pose only, not at the fold's)")
+        self.stage("preview: the straight gripper motion snaps at pose %d of %d (path fraction %.3f), %s; %d snaps "
+                   "in all; not done" % (i + 1, self.steps, (i + 1.0) / self.steps, energy, len(res.snap_indices)))
 
     def planned(self, goal, what):
         req = PlanTipPathRequest()
@@ -356,6 +369,8 @@ def main():
         return 2
     try:
         demo.run()
+    except Stopped:
+        return 0
     except (Failed, rospy.ROSException, rospy.ServiceException) as e:
         if rospy.is_shutdown():
             return 0

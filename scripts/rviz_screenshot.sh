@@ -5,7 +5,9 @@
 # `import -window root` to a PNG. Every process it started is stopped on exit, also on failure or Ctrl-C.
 # With --demo the scene is the demo's instead (launch/demo.launch rviz:=false loops:=1, both rods, labels, frames,
 # rviz/demo.rviz): its sweep is played once (the part start_fraction:= to end_fraction:=), then rviz shows the
-# last load.
+# last load. With --scene FILE.launch --ready TEXT the scene is that launch file of helix_rod's (rviz:=false and
+# the launch arguments), and the picture is taken once its log shows TEXT (e.g. the manipulation demo's
+# "[stage] plan" with stop_after:=plan, scripts/manipulation_strip.sh).
 #
 # Usage: scripts/rviz_screenshot.sh [options] OUT.png [launch_arg:=value ...]
 #   The launch arguments go to helix_rod.launch, e.g. publish_tube:=false 'tube_color:=...' (see README), or with
@@ -13,6 +15,8 @@
 #   Without initial_force:= the load is F = [0, 0, 4.75] N, M = [6, 0, 0] N m (not with --demo).
 # Options:
 #   --demo               the demo's scene (see above); default rviz config rviz/demo.rviz
+#   --scene FILE.launch  a launch file of helix_rod as the scene (with --ready; give --rviz-config)
+#   --ready TEXT         the line of the scene's log (fixed text) after which the picture is taken
 #   --use-running-node   do not start helix_rod_node: show the one already on the master
 #   --sweep F0 F1 STEPS  before the screenshot, play one sweep of scripts/load_sweep.py (force along +z from F0 to
 #                        F1 N in STEPS loads at 20 Hz, torque --sweep-torque); the node keeps the last load
@@ -32,6 +36,8 @@ export PATH="/usr/bin:/bin:/usr/sbin:/sbin:$PATH"
 SRC="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 use_running=0
 demo=0
+scene=""
+ready=""
 sweep=()
 sweep_torque="[6.0, 0.0, 0.0]"
 crop=""
@@ -50,6 +56,8 @@ while [ $# -gt 0 ]; do
   case "$1" in
     --use-running-node) use_running=1 ;;
     --demo) demo=1 ;;
+    --scene) [ $# -ge 2 ] || usage; scene="$2"; shift ;;
+    --ready) [ $# -ge 2 ] || usage; ready="$2"; shift ;;
     --sweep) [ $# -ge 4 ] || usage; sweep=("$2" "$3" "$4"); shift 3 ;;
     --sweep-torque) [ $# -ge 2 ] || usage; sweep_torque="$2"; shift ;;
     --crop) [ $# -ge 2 ] || usage; crop="$2"; shift ;;
@@ -71,6 +79,11 @@ if [ -z "$rviz_config" ]; then
 fi
 [ $demo -eq 0 ] || [ $use_running -eq 0 ] || { log "--demo starts its own scene: no --use-running-node"; exit 2; }
 [ $demo -eq 0 ] || [ ${#sweep[@]} -eq 0 ] || { log "--demo plays the demo's sweep: no --sweep"; exit 2; }
+if [ -n "$scene" ]; then
+  [ -n "$ready" ] || { log "--scene needs --ready TEXT"; exit 2; }
+  [ $demo -eq 0 ] && [ $use_running -eq 0 ] && [ ${#sweep[@]} -eq 0 ] ||
+    { log "--scene starts its own scene: no --demo, --use-running-node or --sweep"; exit 2; }
+fi
 [ -f "$rviz_config" ] || { log "no rviz config $rviz_config"; exit 2; }
 if [ -z "$size" ]; then  # the window size of the rviz config (Window Geometry), else 1024x768
   size="$(awk '/^Window Geometry:/ {g = 1} g && /^  Width:/ {w = $2} g && /^  Height:/ {h = $2}
@@ -242,6 +255,18 @@ for n in ("/paper", "/cable", "/load_sweep", "/demo_labels", "/demo_frames"):
     sleep 0.2
   done
   grep "sweep 1 done" "$logdir/roslaunch.log" | sed 's/^/[rviz_screenshot] /' >&2 || true
+elif [ -n "$scene" ]; then
+  if node_alive "$node_name"; then log "$node_name is already running on this master: stop it first"; exit 1; fi
+  "$PY" -c 'import sys, rosgraph; m = rosgraph.Master("/rviz_screenshot"); n = sys.argv[1]
+if m.hasParam(n): m.deleteParam(n)' "$node_name" 2>/dev/null || true
+  log "starting the scene: $scene ${launch_args[*]}"
+  start roslaunch "$logdir/roslaunch.log" roslaunch --wait helix_rod "$scene" rviz:=false "${launch_args[@]}"
+  until grep -qF -- "$ready" "$logdir/roslaunch.log"; do
+    alive roslaunch || exit 1
+    [ "$(elapsed)" -lt "$timeout" ] || { log "the scene did not show '$ready' within ${timeout}s"; exit 1; }
+    sleep 0.2
+  done
+  grep -F -- "$ready" "$logdir/roslaunch.log" | head -n 1 | sed 's/^/[rviz_screenshot] /' >&2 || true
 elif [ $use_running -eq 0 ]; then
   if node_alive "$node_name"; then
     log "$node_name is already running on this master: stop it or pass --use-running-node"; exit 1
@@ -257,7 +282,7 @@ if m.hasParam(n): m.deleteParam(n)' "$node_name" 2>/dev/null || true
     "${launch_args[@]}"
 fi
 # The node always advertises ~configuration; wait for it, and for the node to answer.
-until [ $demo -eq 1 ] || { published "$node_name/configuration" && node_alive "$node_name"; }; do
+until [ $demo -eq 1 ] || [ -n "$scene" ] || { published "$node_name/configuration" && node_alive "$node_name"; }; do
   alive roslaunch || exit 1
   [ "$(elapsed)" -lt "$timeout" ] || { log "no $node_name/configuration publisher after ${timeout}s"; exit 1; }
   sleep 0.2

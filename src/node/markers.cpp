@@ -89,10 +89,12 @@ const std::vector<double>& tintColour(Tint t) {
   return t == Tint::STABLE ? kStable : t == Tint::LIMIT ? kLimit : kUnstable;
 }
 
+double previewGhostWidth(const NodeParameters& p) { return std::max(0.4 * p.rod.diameter, 0.003 * p.rod.length); }
+
 void addTintedTubes(const std::vector<TintedShape>& shapes, const NodeParameters& p, const std_msgs::Header& h,
-                    const std::string& ns, visualization_msgs::MarkerArray* arr) {
+                    const std::string& ns, visualization_msgs::MarkerArray* arr, double width) {
   // Thin tubes (0.4 of the diameter, 8 sides, translucent), or a line when thinner than a pixel.
-  const double d = 0.4 * p.rod.diameter;
+  const double d = width > 0.0 ? width : 0.4 * p.rod.diameter;
   const SceneOptions o = sceneOptions(p, p.rod.diameter);
   int id = 0;
   for (const TintedShape& g : shapes) {

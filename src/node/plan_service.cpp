@@ -171,7 +171,7 @@ void PlanService::publishPlan(const PlanResult& r, const NodeParameters& p, cons
   clear.header = res.path.header;
   clear.action = 3;  // visualization_msgs::Marker::DELETEALL: the previous plan goes
   arr.markers.push_back(clear);
-  addTintedTubes(rods, p, res.path.header, "planned_rods", &arr);
+  addTintedTubes(rods, p, res.path.header, "planned_rods", &arr, previewGhostWidth(p));
   std::vector<Vec3> points;
   for (const Pose& t : r.tip_path) points.push_back(t.position);
   addTipPathMarkers(points, std::vector<Tint>(points.size(), Tint::STABLE), {},

@@ -129,6 +129,7 @@ void PreviewService::fill(const PathPreview& pv, const NodeParameters& p, const 
     res.snap_from.push_back(toConfigurationMsg(heldReport(ev.from, ev.from_verdict, d, sampling, g), h));
     res.snap_to.push_back(toConfigurationMsg(heldReport(ev.to, ev.to_verdict, d, sampling, g), h));
     res.energy_released.push_back(ev.energy_released);
+    res.snap_same_pose.push_back(ev.same_pose);
   }
   res.max_strain = pv.max_strain;
   res.self_contact = pv.self_contact;
@@ -160,7 +161,7 @@ void PreviewService::draw(const PathPreview& pv, const HeldRodLimits& limits, co
   clear.header = h;
   clear.action = 3;  // visualization_msgs::Marker::DELETEALL: the previous preview goes
   arr.markers.push_back(clear);
-  addTintedTubes(rods, p, h, "preview_rods", &arr);
+  addTintedTubes(rods, p, h, "preview_rods", &arr, previewGhostWidth(p));
   addTipPathMarkers(points, tints, snapped, std::max(0.5 * p.rod.diameter, 0.004 * p.rod.length), h,
                     "preview_path", &arr);
   preview_pub_.publish(arr);

@@ -52,9 +52,13 @@ struct TintedShape {
   Tint tint = Tint::STABLE;
 };
 
-/// Ghost tubes (0.4 of the diameter, 8 sides; a line below a pixel) of @p shapes in namespace @p ns, ids from 0.
+/// Ghost tubes (@p width [m] across, 0: 0.4 of the diameter; 8 sides; a line below a pixel) of @p shapes in
+/// namespace @p ns, ids from 0.
 void addTintedTubes(const std::vector<TintedShape>& shapes, const NodeParameters& p, const std_msgs::Header& h,
-                    const std::string& ns, visualization_msgs::MarkerArray* arr);
+                    const std::string& ns, visualization_msgs::MarkerArray* arr, double width = 0.0);
+
+/// The width of the previewed and planned rods: 0.4 of the diameter, at least 0.003 L (seen at the scale of L).
+double previewGhostWidth(const NodeParameters& p);
 
 /// A gripper path: one LINE_STRIP through @p points, @p width [m] wide, vertex i in the colour of @p tints[i]; and
 /// one SPHERE_LIST (ns + "_marks", 4 widths across) at the points whose @p marked flag is set, in red.
