@@ -43,9 +43,11 @@ helix_rod_manipulation_library()
 # --- ROS node --------------------------------------------------------------------------------------
 add_library(helix_rod_ros src/node/rod_node.cpp src/node/parameters.cpp src/node/frame_resolver.cpp
   src/node/tf_output.cpp src/node/display.cpp src/node/markers.cpp src/node/diagnostics.cpp src/node/solve_service.cpp
-  src/node/conversions.cpp src/node/constants_topic.cpp)
+  src/node/conversions.cpp src/node/constants_topic.cpp src/node/grip_follower.cpp src/node/preview_service.cpp
+  src/node/plan_service.cpp)
 target_include_directories(helix_rod_ros PUBLIC include ${catkin_INCLUDE_DIRS})
-target_link_libraries(helix_rod_ros helix_rod_core ${catkin_LIBRARIES})
+# The manipulation room (preview, planner, gravity) serves ~preview_tip_path and ~plan_tip_path.
+target_link_libraries(helix_rod_ros helix_rod_manipulation helix_rod_core ${catkin_LIBRARIES})
 add_dependencies(helix_rod_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
 # The plain node and the nodelet (nodelet_plugins.xml, exported in package.xml) share RodNode.
@@ -70,7 +72,7 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 install(DIRECTORY launch rviz config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 catkin_install_python(PROGRAMS scripts/load_sweep.py scripts/static_frames.py scripts/demo_labels.py
-  scripts/roslaunch_until.py scripts/tip_path.py scripts/snap_sweep.py
+  scripts/roslaunch_until.py scripts/tip_path.py scripts/snap_sweep.py scripts/manipulation_demo.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # --- Benchmarks and the error-vs-runtime report (bench/ owns its own CMakeLists) -------------------
@@ -121,6 +123,17 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(test_snap_sweep test/node/test_snap_sweep.test test/node/test_snap_sweep.cpp)
   target_link_libraries(test_snap_sweep helix_rod_core ${catkin_LIBRARIES})
   add_dependencies(test_snap_sweep ${PROJECT_NAME}_generate_messages_cpp helix_rod_node)
+  # Moving the held rod (issue 18): a gripper in tf, the preview and the planner through the node, the demo.
+  add_rostest_gtest(test_grip test/node/test_grip.test test/node/test_grip.cpp)
+  target_link_libraries(test_grip helix_rod_reference ${catkin_LIBRARIES})
+  add_dependencies(test_grip ${PROJECT_NAME}_generate_messages_cpp helix_rod_node)
+  add_rostest_gtest(test_preview_tip_path test/node/test_preview_tip_path.test test/node/test_preview_tip_path.cpp)
+  target_link_libraries(test_preview_tip_path helix_rod_reference helix_rod_manipulation ${catkin_LIBRARIES})
+  add_dependencies(test_preview_tip_path ${PROJECT_NAME}_generate_messages_cpp helix_rod_node)
+  add_rostest_gtest(test_plan_tip_path test/node/test_plan_tip_path.test test/node/test_plan_tip_path.cpp)
+  target_link_libraries(test_plan_tip_path helix_rod_reference helix_rod_manipulation ${catkin_LIBRARIES})
+  add_dependencies(test_plan_tip_path ${PROJECT_NAME}_generate_messages_cpp helix_rod_node)
+  add_rostest(test/demo/test_manipulation_demo.test DEPENDENCIES helix_rod_node)
   # Three RodNodelet in one manager (launch/rods.launch).
   add_rostest_gtest(test_nodelet test/node/test_nodelet.test test/node/test_nodelet.cpp)
   target_link_libraries(test_nodelet ${catkin_LIBRARIES})
