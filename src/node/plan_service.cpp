@@ -116,7 +116,11 @@ bool PlanService::call(PlanTipPath::Request& req, PlanTipPath::Response& res) {
   // The plan is checked against what this node does: its follower's preview from the start.
   const RodFollower at_start = s.follower;
   const HeldRodLimits limits = opt.limits;
-  opt.preview = [&at_start, &limits](const std::vector<Pose>& tips) { return previewTipPath(at_start, tips, limits); };
+  opt.preview = [&at_start, &limits](const HeldStart& from, const std::vector<Pose>& tips) {
+    RodFollower f = at_start;
+    if (!from.straight) f.holdAt(from.equilibrium, from.stability);
+    return previewTipPath(f, tips, limits);
+  };
   PlanResult r;
   {
     std::lock_guard<std::mutex> lock(planMutex());

@@ -42,10 +42,21 @@ void expectIndependentlySafe(const core::RodParameters& p, const HeldStart& star
   ASSERT_EQ(r.tip_path.size(), r.verdicts.size());
   ASSERT_GE(r.tip_path.size(), 2u);
   EXPECT_LE(r.max_pose_step, 1.0 + 1e-12);
-  // The quasi-static preview of the gripper path from the start, run again here: safe, no snap.
-  const PathPreview pv = previewTipPath(p, start, r.tip_path, opt.limits);
+  // The quasi-static preview of the gripper path from the start, run again here: safe, no snap. From the straight
+  // rod, from the plan's first buckled shape at the first gripper pose (planner.h, step 5): that shape is stable and
+  // at that pose (checked below with the others), and every move after it is followed without a snap.
+  const bool buckle_first = start.straight && r.tip_path.size() > 2;
+  const PathPreview pv =
+      buckle_first ? previewTipPath(p, HeldStart::held(r.equilibria[1]),
+                                    std::vector<Pose>(r.tip_path.begin() + 1, r.tip_path.end()), opt.limits)
+                   : previewTipPath(p, start, r.tip_path, opt.limits);
   EXPECT_TRUE(pv.safe) << pv.reason;
   EXPECT_TRUE(pv.snaps.empty());
+  for (std::size_t i = 0; i < pv.poses.size(); ++i)
+    EXPECT_LT((chartPoint(rod, pv.poses[i].equilibrium) - chartPoint(rod, r.equilibria[i + (buckle_first ? 1 : 0)]))
+                  .norm(),
+              1e-6)
+        << "the preview follows the plan at pose " << i;
   // Every waypoint: the Cosserat integration of its base wrench lands on its tip pose; the discrete rod's Hessian
   // is positive definite there.
   double worst_pos = 0.0, worst_frame = 0.0, least_eig = 1e300;
@@ -81,9 +92,10 @@ void expectIndependentlySafe(const core::RodParameters& p, const HeldStart& star
               pv.min_margin, worst_pos, worst_frame, least_eig, r.total_time, r.search_time, r.counters.verdicts);
 }
 
-// The issue's example: from the straight rod to (0.8, 0.1, 0) L with the base's orientation. The straight gripper
-// path snaps at path fraction 0.001 (test_manipulation_preview); the plan does not. The goal pose has two stable
-// equilibria (mirror images, margin 0.0034) and four unstable ones (the discrete Hessian agrees on one of them).
+// The issue's example: from the straight rod to (0.8, 0.1, 0) L with the base's orientation. The gripper sent
+// straight to the goal in one move snaps at path fraction 0.001 (test_manipulation_preview); the plan does not. The
+// goal pose has at least two stable equilibria (the in-plane mirror images, margin 0.0034, and others across the
+// plane and twisted); the discrete Hessian agrees on every stable one and on the clearly unstable ones.
 TEST(ManipulationPlanner, TheIssuesExampleIsPlannedWithoutASnap) {
   const core::RodParameters p = steelRod();
   const Rod rod = Rod::fromParameters(p);
@@ -100,7 +112,13 @@ TEST(ManipulationPlanner, TheIssuesExampleIsPlannedWithoutASnap) {
       EXPECT_LT(discreteHeldMinEigenvalue(rod, e.base_force, e.base_moment, 48), 0.0);
     }
   }
-  EXPECT_EQ(valid, 2);
+  // Every valid goal is stable by the discrete rod's Hessian too (the complete search finds more of them than the
+  // two in-plane mirror images the earlier search saw: out-of-plane and twisted shapes).
+  for (const GoalCandidate& g : r.goals)
+    if (g.check.valid)
+      EXPECT_GT(discreteHeldMinEigenvalue(rod, g.check.equilibrium.base_force, g.check.equilibrium.base_moment, 48),
+                0.0);
+  EXPECT_GE(valid, 2);
 }
 
 // A rod held at (0.6, 0.3, 0.1) L whose gripper turns by -1.5 rad about z: the straight gripper path snaps at pose 7
@@ -110,10 +128,11 @@ TEST(ManipulationPlanner, TheTurningGripperIsPlannedWithoutASnap) {
   const Rod rod = Rod::fromParameters(p);
   const double L = rod.length, A = rod.stiffness.A;
   const Pose start_pose = tipPose(L, Vec3(0.6, 0.3, 0.1));
+  // The least-energy stable equilibrium there bent with m(0).z < -A/L (its mirror image has m(0).z > 0).
   ClampedEquilibrium e0;
   for (const ClampedEquilibrium& e : heldEquilibriaAt(rod, start_pose))
     if (clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE &&
-        e.base_moment.z() * L / A < -1.0)
+        e.base_moment.z() * L / A < -1.0 && (!e0.ok() || e.energy < e0.energy))
       e0 = e;
   ASSERT_TRUE(e0.ok());
   const HeldStart start = HeldStart::held(e0);

@@ -17,7 +17,7 @@ namespace {
 
 using namespace manipulation_testing;  // NOLINT: the shared checks of the manipulation tests
 
-// A rod held with its tip at (0.6, 0.3, 0.1) L, in the stable equilibrium bent with m(0).z < 0; the gripper then
+// A rod held with its tip at (0.6, 0.3, 0.1) L, in the least-energy stable equilibrium bent with m(0).z < 0; the gripper then
 // turns about z by -1.5 rad in 40 equal steps without moving. Somewhere on the way the equilibrium followed by
 // the quasi-static rod reaches a fold and the rod snaps.
 TEST(ManipulationPreview, SnapIndexAndBothEquilibriaAgainstAFineContinuationAndTheCosseratIntegrator) {
@@ -29,7 +29,7 @@ TEST(ManipulationPreview, SnapIndexAndBothEquilibriaAgainstAFineContinuationAndT
   bool found = false;
   for (const ClampedEquilibrium& e : heldEquilibriaAt(rod, start_pose)) {
     if (clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE &&
-        e.base_moment.z() * L / A < -1.0) {
+        e.base_moment.z() * L / A < -1.0 && (!found || e.energy < start.energy)) {
       start = e;
       found = true;
     }
@@ -95,10 +95,14 @@ TEST(ManipulationPreview, SnapIndexAndBothEquilibriaAgainstAFineContinuationAndT
 }
 
 // The issue's example: a steel rod (d = 2 mm, L = 0.5 m) whose tip is carried in a straight line from the straight
-// pose to (0.8, 0.1, 0) L with the base's orientation snaps at path fraction 0.001: sent as one pose (what the issue
-// measured) the continuation folds at 0.1 % of the way; previewed as 100 poses it snaps in the first step too (the
-// continuation from the straight rod starts at 0.1 % of its own step, so the branch it takes, and its fold, differ).
-TEST(ManipulationPreview, TheIssuesStraightGripperPathSnapsAtTheFirstStep) {
+// pose to (0.8, 0.1, 0) L with the base's orientation. Sent as one pose (what the issue measured) the continuation
+// from the straight rod starts at 0.1 % of the way in the buckled shape in the plane of the offset and folds at once.
+// Previewed as 100 poses the first step is short enough for the continuation to reach the buckled shape across that
+// plane, which is stable (the in-plane pair is not: the discrete rod's Hessian agrees on both, below) and is followed
+// to the goal without a snap. Pushed in from full reach, the straight rod's buckled shapes lie nearly on a circle
+// about the base axis, so which one a real rod takes is its imperfections' choice; what is pinned here is that every
+// verdict on the way is the discrete rod's.
+TEST(ManipulationPreview, TheIssuesStraightGripperPathFromTheStraightRod) {
   const core::RodParameters p = steelRod();
   const double L = p.length;
   const Vec3 straight(L, 0.0, 0.0);
@@ -122,13 +126,36 @@ TEST(ManipulationPreview, TheIssuesStraightGripperPathSnapsAtTheFirstStep) {
     tips.push_back(q);
   }
   const PathPreview pv = previewTipPath(p, HeldStart::straightRod(), tips);
-  ASSERT_GE(pv.snaps.size(), 1u);
-  EXPECT_EQ(pv.snaps.front().index, 0u);
-  EXPECT_FALSE(pv.safe);
-  EXPECT_EQ(pv.first_unsafe, 0);
-  std::printf("[ preview ] 100 poses: %zu snaps, the first folds at path fraction %.5f\n", pv.snaps.size(),
-              foldFraction(pv.snaps.front()));
-  EXPECT_LT(foldFraction(pv.snaps.front()), 0.01);
+  ASSERT_EQ(pv.poses.size(), tips.size());
+  const Rod rod = Rod::fromParameters(p);
+  for (std::size_t i : {std::size_t(0), std::size_t(1), std::size_t(10), std::size_t(50), std::size_t(99)}) {
+    const PreviewedPose& q = pv.poses[i];
+    ASSERT_TRUE(q.ok) << "pose " << i << ": " << q.message;
+    const double eig = discreteHeldMinEigenvalue(rod, q.equilibrium.base_force, q.equilibrium.base_moment, 64);
+    EXPECT_EQ(q.verdict.stability == Stability::STABLE, eig > 0.0)
+        << "pose " << i << ": margin " << q.verdict.margin << ", discrete Hessian " << eig;
+  }
+  // Where it snaps, it snaps from an equilibrium that is not stable or at a fold.
+  for (const SnapEvent& ev : pv.snaps) EXPECT_TRUE(!ev.from_at_target || ev.from_verdict.stability != Stability::STABLE);
+  // The four buckled shapes at the first pose: the pair across the plane of the offset (m(0) along y) stable, the
+  // in-plane pair (m(0) along z) not, by the chart's verdict and by the discrete Hessian alike.
+  int across = 0, in_plane = 0;
+  for (const ClampedEquilibrium& e : heldEquilibriaAt(rod, tips.front())) {
+    if (e.energy > 1.0) continue;  // the low-energy ones: nearly straight
+    const StabilityVerdict v = clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED);
+    const double eig = discreteHeldMinEigenvalue(rod, e.base_force, e.base_moment, 64);
+    EXPECT_EQ(v.stability == Stability::STABLE, eig > 0.0) << "margin " << v.margin << ", discrete " << eig;
+    if (std::fabs(e.base_moment.y()) > 10.0 * std::fabs(e.base_moment.z())) {
+      ++across;
+      EXPECT_EQ(v.stability, Stability::STABLE);
+    } else if (std::fabs(e.base_moment.z()) > 10.0 * std::fabs(e.base_moment.y())) {
+      ++in_plane;
+      EXPECT_NE(v.stability, Stability::STABLE);
+    }
+  }
+  EXPECT_EQ(across, 2);
+  EXPECT_EQ(in_plane, 2);
+  std::printf("[ preview ] 100 poses: %zu snaps, min margin %.3g\n", pv.snaps.size(), pv.min_margin);
 }
 
 // A safe path (small moves around a stable equilibrium with a large margin) is safe, and the limits decide.

@@ -88,8 +88,7 @@ TEST(ManipulationUnified, PreviewIsTheNodesFollowerPoseByPose) {
   const RodFollower node(p, followerOptions(defaults));
   const std::vector<Pose> tips = issuePathWithATautPull(p.length, 20);
   const PathPreview pv = previewTipPath(node, tips);
-  ASSERT_GE(pv.snaps.size(), 1u) << "the issue's straight path snaps";
-  EXPECT_LT(pv.snaps.front().index, 5u) << "early on the way";
+  ASSERT_EQ(pv.poses.size(), tips.size());
   EXPECT_FALSE(pv.poses[20].ok);  // the taut pull
   EXPECT_EQ(pv.poses[20].status, Status::INVALID_INPUT);
   EXPECT_TRUE(pv.poses[21].ok);

@@ -42,10 +42,10 @@ struct PlanOptions {
   int max_refinements = 12;     ///< preview mismatches resolved by inserting chart midpoints, at most this often
   VerdictFunction verdict;      ///< empty: bothEndsVerdict (a faster verdict drops in here)
   TipJacobianFunction jacobian; ///< empty: tipJacobian (an exact chart derivative drops in here)
-  /// The quasi-static check of the gripper path (step 5 of planTipPath): empty = previewTipPath(rod, start, tips,
-  /// limits), a node with the default rules; a node passes the preview of a copy of its own follower held at the
-  /// start, so that the plan is checked against what that node will do.
-  std::function<PathPreview(const std::vector<Pose>& tips)> preview;
+  /// The quasi-static check of the gripper path (step 5 of planTipPath) from @p start: empty = previewTipPath(rod,
+  /// start, tips, limits), a node with the default rules; a node passes the preview of a copy of its own follower
+  /// held at the start (RodFollower::holdAt), so that the plan is checked against what that node will do.
+  std::function<PathPreview(const HeldStart& start, const std::vector<Pose>& tips)> preview;
 };
 
 /// Why a plan failed.
@@ -103,6 +103,9 @@ struct PlanResult {
  * 4. The path's segments again with their checkpoints: the tip poses T(x) of the checkpoints are the gripper path.
  * 5. previewTipPath over it from the start; where the previewed equilibrium is not the planned one, the chart
  *    midpoint is inserted (at most max_refinements times). ok when the preview is safe and follows the plan.
+ *    From the straight rod the preview starts in the plan's first buckled shape at the first gripper pose: the
+ *    straight rod at full reach, pushed in, has its buckled shapes around the base axis nearly on a circle of
+ *    equilibria, and which one a real rod takes at the first move is its imperfections' choice, not the gripper's.
  */
 PlanResult planTipPath(const core::RodParameters& rod, const HeldStart& start, const Pose& goal,
                        const PlanOptions& options = PlanOptions());

@@ -793,7 +793,8 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
     t_start = std::min(1.0, std::max(1e-9, opt.pose_start));
     bool have = false;
     for (int attempt = 0; attempt < 3 && !have; ++attempt, t_start = std::min(1.0, 10.0 * t_start)) {
-      // Newton from the starts in the order of their residuals, until three have converged.
+      // Newton from every start (the buckled shapes in and across the plane of a lateral offset are near-degenerate
+      // in energy close to the straight pose, and only one pair of them is stable: the least energy decides).
       std::vector<std::pair<double, VecN<6>>> starts;
       for (const VecN<6>& x0 : poseStarts(P, t_start, false)) {
         VecN<6> R0;
@@ -805,7 +806,6 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
       double best = std::numeric_limits<double>::infinity();
       int converged = 0;
       for (const auto& st : starts) {
-        if (converged >= 3) break;
         Point<6> p;
         p.x = st.second;
         if (!newton<6>(P, t_start, &p, opt.max_iterations, false, true)) continue;

@@ -339,12 +339,38 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
     for (ChartCheck& c : seg.checkpoints) points.push_back(std::move(c));
   }
   const Pose start_tip = startTipPose(rod, start);
+  // The straight rod at full reach has no buckled shape yet (pushed in, the buckled shapes around the base axis are
+  // nearly a circle of equilibria; which one a real rod takes at the first move is its imperfections' choice): the
+  // preview starts in the plan's first buckled shape, held at the first gripper pose, and checks every move after it.
+  const bool buckle_first = start.straight && points.size() > 2;
+  auto previewFrom = [&](const HeldStart& from, const std::vector<Pose>& tips) {
+    return opt.preview ? opt.preview(from, tips) : previewTipPath(params, from, tips, opt.limits);
+  };
   for (;;) {
     std::vector<Pose> tips;
     for (const ChartCheck& c : points) tips.push_back(c.equilibrium.tip_pose);
     tips.front() = start_tip;
     tips.back() = goal_pose;
-    out.preview = opt.preview ? opt.preview(tips) : previewTipPath(params, start, tips, opt.limits);
+    if (buckle_first) {
+      // Pose 0 (the straight rod) previewed alone (no move), then from the first buckled shape on.
+      out.preview = previewFrom(start, {tips.front()});
+      const PathPreview rest = previewFrom(HeldStart::held(points[1].equilibrium, points[1].verdict.stability),
+                                           std::vector<Pose>(tips.begin() + 1, tips.end()));
+      out.preview.poses.insert(out.preview.poses.end(), rest.poses.begin(), rest.poses.end());
+      for (SnapEvent ev : rest.snaps) {
+        ++ev.index;
+        out.preview.snaps.push_back(ev);
+      }
+      out.preview.max_strain = std::max(out.preview.max_strain, rest.max_strain);
+      out.preview.self_contact = out.preview.self_contact || rest.self_contact;
+      out.preview.min_margin = rest.min_margin;
+      out.preview.first_unsafe = rest.first_unsafe < 0 ? -1 : rest.first_unsafe + 1;
+      out.preview.safe = rest.safe;
+      out.preview.reason = rest.reason.empty() ? "" : "from the first buckled shape: " + rest.reason;
+      out.preview.time += rest.time;
+    } else {
+      out.preview = previewFrom(start, tips);
+    }
     std::size_t bad_index = 0;
     for (std::size_t i = 1; i < points.size() && !bad_index; ++i)
       if (!out.preview.poses[i].ok || !samePoint(chartPoint(rod, out.preview.poses[i].equilibrium), points[i].x))
