@@ -4,7 +4,8 @@ that this script moves in tf; helix_rod_node follows the gripper (~grip_frame) a
 
 1. The gripper holds the rod straight: its tip at (L, 0, 0) of the base, the base's orientation.
 2. ~preview_tip_path: the straight gripper motion to the goal (~goal, in L) from the node's held equilibrium,
-   published on the node's ~preview: it snaps (the red rod and mark show where), so it is not done.
+   published on the node's ~preview: where it snaps or passes near-neutral shapes (the red and orange rods and
+   marks show where) it is not safe, so it is not done.
 3. ~plan_tip_path to the same goal: a gripper path that never snaps (the green rods on ~planned_rods), previewed
    safe by ~preview_tip_path.
 4. The gripper follows the plan in tf, pose by pose (exactly the poses previewed: a step cut into finer steps is a
@@ -26,8 +27,8 @@ Private parameters (SI units; positions in units of L):
   ~print [-] print every step (false);  ~stop_after [-] a stage name (start, preview, plan, following, goal): stay
   there, the gripper held, until shut down (scripts/manipulation_strip.sh takes its pictures so; "": run on).
 Each stage prints a line "[stage] <name>: ..." .
-Exit status: 0 when every stage did what it says; 1 when one did not (the straight motion does not snap, no plan,
-the plan is not safe, the rod did not follow); 2 on invalid parameters.
+Exit status: 0 when every stage did what it says; 1 when one did not (the preview fails, no plan, the plan is not
+safe, the rod did not follow); 2 on invalid parameters.
 """
 import math
 import sys
@@ -288,14 +289,17 @@ class Demo:
     def straight_preview(self, start):
         poses = [start.lerp(self.goal, (i + 1.0) / self.steps) for i in range(self.steps)]
         res = self.previewed(poses, True, "the straight gripper motion")
-        if res.safe or not res.snap_indices:
-            raise Failed("the straight gripper motion to the goal was expected to snap, the preview says %s" %
-                         (res.reason or "safe"))
-        i = res.snap_indices[0]
-        energy = ("releasing %.4g J" % res.energy_released[0] if res.snap_same_pose[0] else
-                  "jumping to another shape (its energy is known at the pose only, not at the fold's)")
-        self.stage("preview: the straight gripper motion snaps at pose %d of %d (path fraction %.3f), %s; %d snaps "
-                   "in all; not done" % (i + 1, self.steps, (i + 1.0) / self.steps, energy, len(res.snap_indices)))
+        if res.snap_indices:
+            i = res.snap_indices[0]
+            energy = ("releasing %.4g J" % res.energy_released[0] if res.snap_same_pose[0] else
+                      "jumping to another shape (its energy is known at the pose only, not at the fold's)")
+            self.stage("preview: the straight gripper motion snaps at pose %d of %d (path fraction %.3f), %s; %d "
+                       "snaps in all; not done" % (i + 1, self.steps, (i + 1.0) / self.steps, energy,
+                                                   len(res.snap_indices)))
+        elif not res.safe:
+            self.stage("preview: the straight gripper motion does not snap but is not safe (%s); not done" % res.reason)
+        else:
+            self.stage("preview: the straight gripper motion is safe")
 
     def planned(self, goal, what):
         req = PlanTipPathRequest()

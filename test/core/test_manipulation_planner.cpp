@@ -42,20 +42,13 @@ void expectIndependentlySafe(const core::RodParameters& p, const HeldStart& star
   ASSERT_EQ(r.tip_path.size(), r.verdicts.size());
   ASSERT_GE(r.tip_path.size(), 2u);
   EXPECT_LE(r.max_pose_step, 1.0 + 1e-12);
-  // The quasi-static preview of the gripper path from the start, run again here: safe, no snap. From the straight
-  // rod, from the plan's first buckled shape at the first gripper pose (planner.h, step 5): that shape is stable and
-  // at that pose (checked below with the others), and every move after it is followed without a snap.
-  const bool buckle_first = start.straight && r.tip_path.size() > 2;
-  const PathPreview pv =
-      buckle_first ? previewTipPath(p, HeldStart::held(r.equilibria[1]),
-                                    std::vector<Pose>(r.tip_path.begin() + 1, r.tip_path.end()), opt.limits)
-                   : previewTipPath(p, start, r.tip_path, opt.limits);
+  // The quasi-static preview of the gripper path from the start, run again here: safe, no snap, on the plan.
+  const PathPreview pv = previewTipPath(p, start, r.tip_path, opt.limits);
   EXPECT_TRUE(pv.safe) << pv.reason;
   EXPECT_TRUE(pv.snaps.empty());
-  for (std::size_t i = 0; i < pv.poses.size(); ++i)
-    EXPECT_LT((chartPoint(rod, pv.poses[i].equilibrium) - chartPoint(rod, r.equilibria[i + (buckle_first ? 1 : 0)]))
-                  .norm(),
-              1e-6)
+  ASSERT_EQ(pv.poses.size(), r.equilibria.size());
+  for (std::size_t i = 1; i < pv.poses.size(); ++i)
+    EXPECT_LT((chartPoint(rod, pv.poses[i].equilibrium) - chartPoint(rod, r.equilibria[i])).norm(), 1e-6)
         << "the preview follows the plan at pose " << i;
   // Every waypoint: the Cosserat integration of its base wrench lands on its tip pose; the discrete rod's Hessian
   // is positive definite there.

@@ -24,10 +24,14 @@ Pose turned(double f) { return tipPose(kStart, Vec3(0.0, 0.0, kTurn * f)); }
 
 TEST_F(ManipulationTest, PreviewFindsTheSnapAndThePlanAvoidsIt) {
   const double L = length(), A = rod().stiffness.A;
-  // The node holds the rod at the start pose, reached from the straight rod in 20 steps.
+  // The node holds the rod at the start pose, reached from the straight rod in 10 steps to (0.8, 0, -0.2) L and 20
+  // on (this approach selects the branch below without a snap; the straight one ends in its other shape of equal
+  // energy).
   RodConfiguration held;
-  for (int i = 1; i <= 20; ++i) {
-    const Vec3 p = Vec3(1.0, 0.0, 0.0) + (kStart - Vec3(1.0, 0.0, 0.0)) * (i / 20.0);
+  const Vec3 via(0.8, 0.0, -0.2);
+  for (int i = 1; i <= 30; ++i) {
+    const Vec3 p = i <= 10 ? Vec3(1.0, 0.0, 0.0) + (via - Vec3(1.0, 0.0, 0.0)) * (i / 10.0)
+                           : via + (kStart - via) * ((i - 10) / 20.0);
     ASSERT_TRUE(hold(tipPose(p), &held)) << "approach step " << i;
   }
   ASSERT_EQ(held.stability, RodConfiguration::STABLE);

@@ -224,6 +224,9 @@ struct ClampedSearchOptions {
   int max_starts = 40;         ///< Newton runs at most, held tip
   int max_starts_wrench = 24;  ///< Newton runs at most, dead load
   int max_iterations = 20;     ///< Newton iterations per run
+  /// When the atlas's starts give no STABLE equilibrium (held tip closer than L, or a dead load): the stable
+  /// equilibria of neighbouring targets continued to this one (clamped_search.h). False inside that fallback.
+  bool neighbour_fallback = true;
 };
 
 /// Options of the clamped solvers.

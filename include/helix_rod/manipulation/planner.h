@@ -96,16 +96,16 @@ struct PlanResult {
  * (base frame, material frame x = d3) without a snap, every equilibrium on it stable with the limits.
  *
  * 1. The goal set: heldEquilibriaAt(goal), each checked; the valid ones are OMPL goal states.
- * 2. With try_direct, the straight chart segment from the start to each valid goal (nearest first).
+ * 2. With try_direct, the straight chart segment from the start to each valid goal (nearest first), steps 4-5 on
+ *    it.
  * 3. Otherwise OMPL (RRTConnect or PRM) in a RealVectorStateSpace of the chart point, validity
  *    HeldRodChecker::check, motions HeldRodChecker::checkSegment, until the timeout; then PathSimplifier
  *    (reduceVertices, shortcutPath) under the same checks.
  * 4. The path's segments again with their checkpoints: the tip poses T(x) of the checkpoints are the gripper path.
  * 5. previewTipPath over it from the start; where the previewed equilibrium is not the planned one, the chart
  *    midpoint is inserted (at most max_refinements times). ok when the preview is safe and follows the plan.
- *    From the straight rod the preview starts in the plan's first buckled shape at the first gripper pose: the
- *    straight rod at full reach, pushed in, has its buckled shapes around the base axis nearly on a circle of
- *    equilibria, and which one a real rod takes at the first move is its imperfections' choice, not the gripper's.
+ *    A direct segment whose gripper path is not followed (e.g. from the straight rod, whose first move may take
+ *    another buckled shape than the plan's) gives way to the next goal's, then to OMPL.
  */
 PlanResult planTipPath(const core::RodParameters& rod, const HeldStart& start, const Pose& goal,
                        const PlanOptions& options = PlanOptions());

@@ -700,6 +700,90 @@ bool axisymmetricLoad(const Vec3& force, const Vec3& torque) {
   return force.y() == 0.0 && force.z() == 0.0 && torque.y() == 0.0 && torque.z() == 0.0;
 }
 
+namespace {
+
+bool anyStable(const Rod& rod, const std::vector<ClampedEquilibrium>& eqs, StabilityBoundary boundary) {
+  for (const ClampedEquilibrium& e : eqs)
+    if (clampedStability(rod, e, boundary).stability == Stability::STABLE) return true;
+  return false;
+}
+
+/// Adds @p e to @p res unless it is already there (scaled base wrench within 1e-6).
+void addDistinct(const Rod& rod, ClampedEquilibrium e, ClampedSearchResult* res) {
+  const double A = rod.stiffness.A, L = rod.length;
+  for (const ClampedEquilibrium& f : res->equilibria) {
+    const double d = std::hypot((e.base_force - f.base_force).norm() * L * L / A,
+                                (e.base_moment - f.base_moment).norm() * L / A);
+    if (d <= 1e-6 * (1.0 + e.base_force.norm() * L * L / A + e.base_moment.norm() * L / A)) return;
+  }
+  res->equilibria.push_back(std::move(e));
+}
+
+/// The fallback of searchClampedPose (clamped_search.h): the stable equilibria the search finds at neighbouring tip
+/// poses (the target pulled towards the base by 3/4, 1/2 and 1/4, and moved by 0.2 L along +-x, +-y, +-z, kept within
+/// 0.85 L), each continued to the target along the straight pose path in legs of 0.01 L; the converged ones join @p res.
+void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptions& opt, ClampedSearchResult* res) {
+  const double L = rod.length;
+  ClampedSearchOptions inner = opt;
+  inner.neighbour_fallback = false;
+  ClampedOptions co;
+  co.find_others = false;
+  std::vector<Vec3> probes = {0.75 * target.position, 0.5 * target.position, 0.25 * target.position};
+  for (int axis = 0; axis < 3; ++axis)
+    for (double sign : {1.0, -1.0}) probes.push_back(target.position + sign * 0.2 * L * Vec3::Unit(axis));
+  for (Vec3 p : probes) {
+    if (p.norm() > 0.85 * L) p *= 0.85 * L / p.norm();
+    const ClampedSearchResult near = searchClampedPose(rod, Pose{p, target.orientation}, inner);
+    res->evaluations += near.evaluations;
+    res->starts += near.starts;
+    // In legs of at most 0.01 L (one long continuation gives up where short ones get through).
+    const int legs = std::min(80, std::max(1, static_cast<int>(std::ceil((target.position - p).norm() / (0.01 * L)))));
+    for (const ClampedEquilibrium& e : near.equilibria) {
+      if (clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED).stability != Stability::STABLE) continue;
+      ClampedEquilibrium cur = e;
+      bool ok = true;
+      for (int k = 1; k <= legs && ok; ++k) {
+        const Pose leg{p + (target.position - p) * (double(k) / legs), target.orientation};
+        const ClampedSolution s = continueClampedPose(rod, cur, k == legs ? target : leg, co);
+        res->evaluations += s.evaluations;
+        ok = s.ok();
+        if (ok) cur = s.selected;
+      }
+      if (ok) addDistinct(rod, cur, res);
+    }
+  }
+}
+
+/// The fallback of searchClampedWrench: the stable equilibria under the load scaled by 3/4, 1/2 and 1/4 (the same
+/// direction, where fewer equilibria compete), each continued to the load in four legs.
+void neighbourLoads(const Rod& rod, const Vec3& force, const Vec3& torque, const ClampedSearchOptions& opt,
+                    ClampedSearchResult* res) {
+  ClampedSearchOptions inner = opt;
+  inner.neighbour_fallback = false;
+  ClampedOptions co;
+  co.find_others = false;
+  for (double f : {0.75, 0.5, 0.25}) {
+    const ClampedSearchResult near = searchClampedWrench(rod, f * force, f * torque, inner);
+    res->evaluations += near.evaluations;
+    res->starts += near.starts;
+    for (const ClampedEquilibrium& e : near.equilibria) {
+      if (clampedStability(rod, e, StabilityBoundary::CANTILEVER).stability != Stability::STABLE) continue;
+      ClampedEquilibrium cur = e;
+      bool ok = true;
+      for (int k = 1; k <= 4 && ok; ++k) {  // in four legs
+        const double g = f + (1.0 - f) * k / 4.0;
+        const ClampedSolution s = continueClampedWrench(rod, cur, g * force, g * torque, co);
+        res->evaluations += s.evaluations;
+        ok = s.ok();
+        if (ok) cur = s.selected;
+      }
+      if (ok) addDistinct(rod, cur, res);
+    }
+  }
+}
+
+}  // namespace
+
 ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const ClampedSearchOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   ClampedSearchResult res;
@@ -779,6 +863,11 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
     ClampedEquilibrium e = clamped_internal::poseEquilibrium(rod, target, res.symmetric, x, &res.evaluations);
     if (e.ok()) res.equilibria.push_back(std::move(e));
   }
+  // A tip closer than L always has a stable (energy-minimising) equilibrium: when the atlas's starts gave none, the
+  // stable equilibria of neighbouring poses continued here.
+  if (opt.neighbour_fallback && target.position.norm() < L * (1.0 - 1e-9) && !res.symmetric &&
+      !anyStable(rod, res.equilibria, StabilityBoundary::BOTH_CLAMPED))
+    neighbourPoses(rod, target, opt, &res);
   res.seconds = seconds(t0);
   return res;
 }
@@ -850,6 +939,8 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
         clamped_internal::wrenchEquilibrium(rod, force, torque, res.symmetric, x, &res.evaluations);
     if (e.ok()) res.equilibria.push_back(std::move(e));
   }
+  if (opt.neighbour_fallback && !res.symmetric && !anyStable(rod, res.equilibria, StabilityBoundary::CANTILEVER))
+    neighbourLoads(rod, force, torque, opt, &res);
   res.seconds = seconds(t0);
   return res;
 }

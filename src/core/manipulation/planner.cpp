@@ -288,122 +288,134 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
   std::sort(valid_goals.begin(), valid_goals.end(),
             [&](int a, int b) { return out.goals[a].distance < out.goals[b].distance; });
 
-  // 2. The straight chart segment; 3. otherwise the OMPL search.
+  // 4. The gripper path of a chart path: the checkpoints of every segment; 5. the preview from the start, refined
+  // where it does not follow. Fills out's path fields; NONE when the quasi-static rod follows it safely.
+  auto previewFrom = [&](const std::vector<Pose>& tips) {
+    return opt.preview ? opt.preview(start, tips) : previewTipPath(params, start, tips, opt.limits);
+  };
+  auto followPlan = [&](std::string* why) {
+    const Clock::time_point tp = Clock::now();
+    out.tip_path.clear();
+    out.equilibria.clear();
+    out.verdicts.clear();
+    out.max_pose_step = 0.0;
+    std::vector<ChartCheck> points{start_check};
+    for (std::size_t i = 0; i + 1 < out.chart_path.size(); ++i) {
+      SegmentRequest req;
+      req.keep_checkpoints = true;
+      SegmentCheck seg = checker.checkSegment(out.chart_path[i], out.chart_path[i + 1], req);
+      if (!seg.valid) {
+        out.path_time += since(tp);
+        *why = "segment " + std::to_string(i) + " of the plan fails its re-check: " + seg.message;
+        return PlanFailure::NOT_FOLLOWED;
+      }
+      for (ChartCheck& c : seg.checkpoints) points.push_back(std::move(c));
+    }
+    const Pose start_tip = startTipPose(rod, start);
+    int refinements = 0;
+    for (;;) {
+      std::vector<Pose> tips;
+      for (const ChartCheck& c : points) tips.push_back(c.equilibrium.tip_pose);
+      tips.front() = start_tip;
+      tips.back() = goal_pose;
+      out.preview = previewFrom(tips);
+      std::size_t bad_index = 0;
+      for (std::size_t i = 1; i < points.size() && !bad_index; ++i)
+        if (!out.preview.poses[i].ok || !samePoint(chartPoint(rod, out.preview.poses[i].equilibrium), points[i].x))
+          bad_index = i;
+      if (!bad_index) {
+        out.tip_path = std::move(tips);
+        break;
+      }
+      const ChartCheck mid = checker.check(0.5 * (points[bad_index - 1].x + points[bad_index].x));
+      if (refinements >= opt.max_refinements || !mid.valid) {
+        out.path_time += since(tp);
+        *why = "the quasi-static rod does not follow the plan at gripper pose " + std::to_string(bad_index) + " of " +
+               std::to_string(points.size()) + " (" + out.preview.poses[bad_index].message + ")" +
+               (mid.valid ? "" : "; the chart midpoint before it: " + mid.describe(opt.limits));
+        return PlanFailure::NOT_FOLLOWED;
+      }
+      points.insert(points.begin() + static_cast<std::ptrdiff_t>(bad_index), mid);
+      ++refinements;
+      ++out.refinements;
+    }
+    for (const ChartCheck& c : points) {
+      out.equilibria.push_back(c.equilibrium);
+      out.verdicts.push_back(c.verdict);
+    }
+    for (std::size_t i = 1; i < out.tip_path.size(); ++i)
+      out.max_pose_step = std::max(out.max_pose_step, poseStepRatio(out.tip_path[i - 1], out.tip_path[i], rod.length,
+                                                                    opt.segment.pose_step));
+    out.path_time += since(tp);
+    if (!out.preview.safe) {
+      *why = "the planned path is not safe: " + out.preview.reason;
+      return PlanFailure::NOT_FOLLOWED;
+    }
+    return PlanFailure::NONE;
+  };
+  auto goalOf = [&](const ChartPoint& x) {
+    for (std::size_t i = 0; i < out.goals.size(); ++i)
+      if (out.goals[i].check.valid && samePoint(out.goals[i].check.x, x)) return static_cast<int>(i);
+    return -1;
+  };
+  auto succeed = [&]() {
+    out.ok = true;
+    out.failure = PlanFailure::NONE;
+    out.counters = checker.counters();
+    out.total_time = since(t0);
+    return out;
+  };
+
+  // 2. The straight chart segment to each valid goal (nearest first) whose gripper path the rod follows; 3.
+  // otherwise the OMPL search.
   const Clock::time_point ts = Clock::now();
+  std::string not_followed;
   if (opt.try_direct) {
     for (int gi : valid_goals) {
       if (since(ts) >= opt.timeout) break;
       SegmentRequest req;
       req.end_known_valid = true;
       req.need_last_valid = false;
-      if (checker.checkSegment(x0, out.goals[gi].check.x, req).valid) {
-        out.chart_path = {x0, out.goals[gi].check.x};
+      if (!checker.checkSegment(x0, out.goals[gi].check.x, req).valid) continue;
+      out.chart_path = {x0, out.goals[gi].check.x};
+      out.goal_index = gi;
+      std::string why;
+      if (followPlan(&why) == PlanFailure::NONE) {
         out.direct = true;
-        out.reason = "direct: the straight chart segment to the goal is valid";
-        break;
+        out.reason = "direct: the straight chart segment to the goal is valid and followed";
+        out.search_time = since(ts) - out.path_time;
+        return succeed();
       }
+      not_followed = "direct to goal " + std::to_string(gi) + ": " + why;
     }
   }
-  if (!out.direct) {
+  // OMPL towards every valid goal; a path the rod does not follow drops its goal and the search runs again.
+  std::vector<int> goals_left = valid_goals;
+  std::string why;
+  while (!goals_left.empty()) {
+    out.goal_index = -1;
     std::vector<ChartPoint> gx;
-    for (int gi : valid_goals) gx.push_back(out.goals[gi].check.x);
-    std::string why;
-    out.chart_path = omplSearch(checker, x0, gx, opt, opt.timeout - since(ts), &why, &out.ompl_states,
-                                &out.simplify_time);
+    for (int gi : goals_left) gx.push_back(out.goals[gi].check.x);
+    const double left = std::max(0.0, opt.timeout - since(ts));
+    double simplify = 0.0;
+    out.chart_path = omplSearch(checker, x0, gx, opt, left, &why, &out.ompl_states, &simplify);
+    out.simplify_time += simplify;
     out.reason = why;
-    if (out.chart_path.empty()) {
-      out.search_time = since(ts) - out.simplify_time;
-      return finish(PlanFailure::TIMEOUT, why);
-    }
-  }
-  out.search_time = since(ts) - out.simplify_time;
-  for (std::size_t i = 0; i < out.goals.size(); ++i)
-    if (out.goals[i].check.valid && samePoint(out.goals[i].check.x, out.chart_path.back()))
-      out.goal_index = static_cast<int>(i);
-  if (out.goal_index < 0)
-    return finish(PlanFailure::NOT_FOLLOWED, "the search's path does not end on a goal equilibrium (" + out.reason + ")");
-  out.chart_path.back() = out.goals[out.goal_index].check.x;
-
-  // 4. The gripper path: the checkpoints of every segment; 5. the preview, refined where it does not follow.
-  const Clock::time_point tp = Clock::now();
-  std::vector<ChartCheck> points{start_check};
-  for (std::size_t i = 0; i + 1 < out.chart_path.size(); ++i) {
-    SegmentRequest req;
-    req.keep_checkpoints = true;
-    SegmentCheck seg = checker.checkSegment(out.chart_path[i], out.chart_path[i + 1], req);
-    if (!seg.valid) {
-      out.path_time = since(tp);
-      return finish(PlanFailure::NOT_FOLLOWED, "segment " + std::to_string(i) + " of the plan fails its re-check: " +
-                                                   seg.message);
-    }
-    for (ChartCheck& c : seg.checkpoints) points.push_back(std::move(c));
-  }
-  const Pose start_tip = startTipPose(rod, start);
-  // The straight rod at full reach has no buckled shape yet (pushed in, the buckled shapes around the base axis are
-  // nearly a circle of equilibria; which one a real rod takes at the first move is its imperfections' choice): the
-  // preview starts in the plan's first buckled shape, held at the first gripper pose, and checks every move after it.
-  const bool buckle_first = start.straight && points.size() > 2;
-  auto previewFrom = [&](const HeldStart& from, const std::vector<Pose>& tips) {
-    return opt.preview ? opt.preview(from, tips) : previewTipPath(params, from, tips, opt.limits);
-  };
-  for (;;) {
-    std::vector<Pose> tips;
-    for (const ChartCheck& c : points) tips.push_back(c.equilibrium.tip_pose);
-    tips.front() = start_tip;
-    tips.back() = goal_pose;
-    if (buckle_first) {
-      // Pose 0 (the straight rod) previewed alone (no move), then from the first buckled shape on.
-      out.preview = previewFrom(start, {tips.front()});
-      const PathPreview rest = previewFrom(HeldStart::held(points[1].equilibrium, points[1].verdict.stability),
-                                           std::vector<Pose>(tips.begin() + 1, tips.end()));
-      out.preview.poses.insert(out.preview.poses.end(), rest.poses.begin(), rest.poses.end());
-      for (SnapEvent ev : rest.snaps) {
-        ++ev.index;
-        out.preview.snaps.push_back(ev);
-      }
-      out.preview.max_strain = std::max(out.preview.max_strain, rest.max_strain);
-      out.preview.self_contact = out.preview.self_contact || rest.self_contact;
-      out.preview.min_margin = rest.min_margin;
-      out.preview.first_unsafe = rest.first_unsafe < 0 ? -1 : rest.first_unsafe + 1;
-      out.preview.safe = rest.safe;
-      out.preview.reason = rest.reason.empty() ? "" : "from the first buckled shape: " + rest.reason;
-      out.preview.time += rest.time;
-    } else {
-      out.preview = previewFrom(start, tips);
-    }
-    std::size_t bad_index = 0;
-    for (std::size_t i = 1; i < points.size() && !bad_index; ++i)
-      if (!out.preview.poses[i].ok || !samePoint(chartPoint(rod, out.preview.poses[i].equilibrium), points[i].x))
-        bad_index = i;
-    if (!bad_index) {
-      out.tip_path = std::move(tips);
-      break;
-    }
-    const ChartCheck mid = checker.check(0.5 * (points[bad_index - 1].x + points[bad_index].x));
-    if (out.refinements >= opt.max_refinements || !mid.valid) {
-      out.path_time = since(tp);
+    out.search_time = since(ts) - out.simplify_time - out.path_time;
+    if (out.chart_path.empty()) break;
+    out.goal_index = goalOf(out.chart_path.back());
+    if (out.goal_index < 0)
       return finish(PlanFailure::NOT_FOLLOWED,
-                    "the quasi-static rod does not follow the plan at gripper pose " + std::to_string(bad_index) +
-                        " of " + std::to_string(points.size()) + " (" + out.preview.poses[bad_index].message + ")" +
-                        (mid.valid ? "" : "; the chart midpoint before it: " + mid.describe(opt.limits)));
-    }
-    points.insert(points.begin() + static_cast<std::ptrdiff_t>(bad_index), mid);
-    ++out.refinements;
+                    "the search's path does not end on a goal equilibrium (" + out.reason + ")");
+    out.chart_path.back() = out.goals[out.goal_index].check.x;
+    std::string follow_why;
+    if (followPlan(&follow_why) == PlanFailure::NONE) return succeed();
+    not_followed = "to goal " + std::to_string(out.goal_index) + ": " + follow_why;
+    goals_left.erase(std::find(goals_left.begin(), goals_left.end(), out.goal_index));
   }
-  for (const ChartCheck& c : points) {
-    out.equilibria.push_back(c.equilibrium);
-    out.verdicts.push_back(c.verdict);
-  }
-  for (std::size_t i = 1; i < out.tip_path.size(); ++i)
-    out.max_pose_step = std::max(out.max_pose_step,
-                                 poseStepRatio(out.tip_path[i - 1], out.tip_path[i], rod.length, opt.segment.pose_step));
-  out.path_time = since(tp);
-  if (!out.preview.safe) return finish(PlanFailure::NOT_FOLLOWED, "the planned path is not safe: " + out.preview.reason);
-  out.ok = true;
-  out.failure = PlanFailure::NONE;
-  out.counters = checker.counters();
-  out.total_time = since(t0);
-  return out;
+  if (!not_followed.empty() && (goals_left.empty() || since(ts) < opt.timeout))
+    return finish(PlanFailure::NOT_FOLLOWED, not_followed);
+  return finish(PlanFailure::TIMEOUT, why + (not_followed.empty() ? "" : "; " + not_followed));
 }
 
 }  // namespace helix_rod
