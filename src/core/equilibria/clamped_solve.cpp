@@ -302,10 +302,14 @@ struct Point {
 /// iterate costs more than it saves: one dual evaluation of the chart is ~3.6 residuals for 3 unknowns, ~6 for 6:
 /// measured with callgrind on warm solves, 164k instructions against 259k.)
 /// `monotone`: fail as soon as a full step does not decrease |R| (continuation: out of the corrector's basin).
+/// `slow` > 0: also refresh (fdJacobian) after a Broyden step that decreased |R| by less than that factor (a start
+/// far from the solution: the Jacobian of where Newton began, updated along the way, converges only linearly at
+/// the solution, e.g. 17 Broyden steps from |R| = 5e-3 to the floor where the refreshed one takes 3; the search's
+/// cold starts, whose iteration budget is small).
 /// Converged: |R|_inf <= floor; then p->chart is the chart of p->x and p->J its Jacobian.
 template <int N>
 bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool monotone, bool fresh_start,
-            double loose = 0.0) {
+            double loose = 0.0, double slow = 0.0) {
   auto tol = [&](const VecN<N>& x) { return std::max(P.floor(x, t), loose); };
   // The chart of p->x (the dual evaluations give R and J, not the double chart the caller keeps).
   bool chart_current = false;
@@ -365,10 +369,19 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
         p->R = q.R;
         p->chart = q.chart;
         chart_current = true;
+        const bool broyden = !fresh, stalled = slow > 0.0 && qn > slow * rn && qn > tol(q.x);
         rn = qn;
         fresh = false;
         accepted = true;
         ++p->iterations;
+        if (broyden && stalled) {
+          // A slow Broyden step: a fresh Jacobian at the new point (kept only when it could be formed).
+          MatN<N> J;
+          if (fdJacobian(P, p->x, t, p->R, &J)) {
+            p->J = J;
+            fresh = true;
+          }
+        }
         break;
       }
     }
@@ -1056,7 +1069,8 @@ bool newtonAt(const PathProblem<N>& P, VecN<N>* x, int max_it) {
   Point<N> p;
   p.x = *x;
   if (P.symmetric) P.gauge(&p.x);
-  const bool ok = newton(P, 1.0, &p, max_it, false, true);
+  // Cold starts of the search: a fresh Jacobian wherever Broyden's steps stop at least halving |R|.
+  const bool ok = newton(P, 1.0, &p, max_it, false, true, 0.0, 0.5);
   if (ok) *x = p.x;
   return ok;
 }
