@@ -42,7 +42,8 @@
  * The nearest samples to the target (neighbours), those of filled (stable) cells first, then the others, each
  * start rotated from its gauge into the target's; a start within a short distance (n L^2/A / 8 and m(0) L/A, 0.75)
  * of an earlier start or solution is skipped (the same basin); Newton on the closed form (clamped.h's solver:
- * Broyden updates with forward-difference restarts) at the target from each, up to max_starts runs; converged
+ * Broyden updates with restarts from a fresh Jacobian, exact where the chart has it, when |R| stops decreasing or
+ * a Broyden step fails to halve it) at the target from each, up to max_starts runs; converged
  * solutions distinct to 1e-6 (scaled) are returned. A dead-load start takes the sample's tip tangent t and makes
  * m(0) consistent with the rod's first integrals under the target load (m(0).F = M.F, m(0).x = M.t, |m(0)|^2 = |M|^2
  * + 2 (F.t - F.x), scaled; the sign nearer the sample's). Then the target's symmetries: every solution's mirror

@@ -1,5 +1,6 @@
 // Internal to the core (not installed): Newton on the closed-form chart at one fixed target, the solver of
-// clamped_solve.cpp (newton(): Broyden updates, forward-difference restarts), for the search of clamped_search.cpp.
+// clamped_solve.cpp (newton(): Broyden updates, restarts from a fresh Jacobian, exact where available, also after
+// every Broyden step that does not halve |R|), for the search of clamped_search.cpp.
 #pragma once
 
 #include <Eigen/Core>
