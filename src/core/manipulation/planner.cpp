@@ -293,7 +293,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
   auto previewFrom = [&](const std::vector<Pose>& tips) {
     return opt.preview ? opt.preview(start, tips) : previewTipPath(params, start, tips, opt.limits);
   };
-  auto followPlan = [&](std::string* why) {
+  auto followPlan = [&](int max_refinements, std::string* why) {
     const Clock::time_point tp = Clock::now();
     out.tip_path.clear();
     out.equilibria.clear();
@@ -328,7 +328,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
         break;
       }
       const ChartCheck mid = checker.check(0.5 * (points[bad_index - 1].x + points[bad_index].x));
-      if (refinements >= opt.max_refinements || !mid.valid) {
+      if (refinements >= max_refinements || !mid.valid) {
         out.path_time += since(tp);
         *why = "the quasi-static rod does not follow the plan at gripper pose " + std::to_string(bad_index) + " of " +
                std::to_string(points.size()) + " (" + out.preview.poses[bad_index].message + ")" +
@@ -380,7 +380,8 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
       out.chart_path = {x0, out.goals[gi].check.x};
       out.goal_index = gi;
       std::string why;
-      if (followPlan(&why) == PlanFailure::NONE) {
+      // A direct path gets few refinements: one the rod does not follow gives way to the next goal quickly.
+      if (followPlan(std::min(2, opt.max_refinements), &why) == PlanFailure::NONE) {
         out.direct = true;
         out.reason = "direct: the straight chart segment to the goal is valid and followed";
         out.search_time = since(ts) - out.path_time;
@@ -409,7 +410,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
                     "the search's path does not end on a goal equilibrium (" + out.reason + ")");
     out.chart_path.back() = out.goals[out.goal_index].check.x;
     std::string follow_why;
-    if (followPlan(&follow_why) == PlanFailure::NONE) return succeed();
+    if (followPlan(opt.max_refinements, &follow_why) == PlanFailure::NONE) return succeed();
     not_followed = "to goal " + std::to_string(out.goal_index) + ": " + follow_why;
     goals_left.erase(std::find(goals_left.begin(), goals_left.end(), out.goal_index));
   }
