@@ -220,8 +220,8 @@ struct ClampedEquilibrium {
 
 /// Settings of the search for every equilibrium at one target (clamped_search.h; its defaults).
 struct ClampedSearchOptions {
-  int neighbours = 128;        ///< atlas samples looked at (nearest to the target; dead load: half of it)
-  int max_starts = 40;         ///< Newton runs at most, held tip
+  int neighbours = 512;        ///< atlas samples looked at (nearest to the target; dead load: an eighth of it)
+  int max_starts = 160;        ///< Newton runs at most, held tip
   int max_starts_wrench = 24;  ///< Newton runs at most, dead load
   int max_iterations = 20;     ///< Newton iterations per run
   /// When the atlas's starts give no STABLE equilibrium (held tip closer than L, or a dead load): the stable

@@ -169,6 +169,22 @@ struct Basins {
     }
     found.push_back(x);
   }
+  /// Newton from @p x, the exact image of a solution under a symmetry of the target: it converges at once, so only a
+  /// solution already there skips it (an earlier start nearby may have gone elsewhere).
+  template <class Solve>
+  void tryImage(Vec x, Solve solve) {
+    for (const Vec& s : found) {
+      const double sc = 1.0 + std::max(s.template lpNorm<Eigen::Infinity>(), x.template lpNorm<Eigen::Infinity>());
+      if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
+    }
+    starts.push_back(x);
+    if (!solve(&x)) return;
+    for (const Vec& s : found) {
+      const double sc = 1.0 + std::max(s.template lpNorm<Eigen::Infinity>(), x.template lpNorm<Eigen::Infinity>());
+      if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
+    }
+    found.push_back(x);
+  }
 };
 
 /// Below this (|r_yz|/L and |q_yz|; dead load: the lateral parts) a target counts as beside a symmetric one.
@@ -855,9 +871,13 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
         tryStart(x);
     }
   }
-  for (std::size_t k = 0; k < found.size() && k < 32; ++k) {
+  for (std::size_t k = 0; k < found.size() && k < 160; ++k) {
     const Vec6 x = found[k];
-    for (double beta : mirrors) tryStart(mirrored(x, beta));
+    for (double beta : mirrors)
+      basins.tryImage(mirrored(x, beta), [&](Vec6* y) {
+        ++res.starts;
+        return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, &res.evaluations);
+      });
   }
   for (const Vec6& x : found) {
     ClampedEquilibrium e = clamped_internal::poseEquilibrium(rod, target, res.symmetric, x, &res.evaluations);
@@ -888,7 +908,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   const int g = std::hypot(F.y(), F.z()) / kDeadForceScale >= std::hypot(M.y(), M.z()) ? 0 : 1;
   const double a = loadGauge(F, M, g);
   std::vector<KdTree<6>::Neighbour> nn;
-  atlas->dead_tree[g].knn(loadKey(F, M, a), std::max(1, opt.neighbours / 2), &nn);
+  atlas->dead_tree[g].knn(loadKey(F, M, a), std::max(1, opt.neighbours / 8), &nn);
   Basins<3> basins;
   auto tryStart = [&](const Vec3& x) {
     basins.tryStart(x, kWrenchBasinRadius, [](const Vec3& p, const Vec3& q) { return (p - q).norm(); },
@@ -929,10 +949,15 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
         tryStart(x);
     }
   }
-  for (std::size_t k = 0; k < found.size() && k < 32; ++k) {
+  for (std::size_t k = 0; k < found.size() && k < 160; ++k) {
     Vec6 y;
     y << F, found[k];
-    for (double beta : mirrors) tryStart(mirrored(y, beta).tail<3>());
+    for (double beta : mirrors)
+      basins.tryImage(mirrored(y, beta).tail<3>(), [&](Vec3* z) {
+        ++res.starts;
+        return clamped_internal::newtonWrench(rod, force, torque, res.symmetric, z, opt.max_iterations,
+                                              &res.evaluations);
+      });
   }
   for (const Vec3& x : found) {
     ClampedEquilibrium e =
