@@ -14,7 +14,8 @@
   <arg name="hold" default="2.0" doc="[s] pause after each stage"/>
   <arg name="rate" default="10.0" doc="[Hz] gripper steps a second"/>
   <arg name="steps" default="5" doc="poses of the straight gripper motion previewed (0.045 L apart)"/>
-  <arg name="goal" default="[0.8, 0.1, 0.0]" doc="the goal tip position [L] (the issue's example)"/>
+  <arg name="goal" default="[0.7, 0.2, 0.0]"
+       doc="the goal tip position [L]: from the straight rod the straight gripper motion in 5 steps snaps at its first pose (the issue's (0.8, 0.1, 0) no longer snaps: near-neutral shapes, not safe)"/>
   <arg name="goal_rotation" default="[0.0, 0.0, 0.0]" doc="rotation vector of the goal's tip frame [rad]"/>
   <arg name="print" default="false" doc="print every gripper step"/>
   <arg name="stop_after" default="" doc="stay at this stage (start, preview, plan, following, goal); empty: run on"/>

@@ -20,13 +20,18 @@ gives the frame the node follows, whose x axis is the tangent out of the rod's e
 
 Private parameters (SI units; positions in units of L):
   ~node [-] the rod's node ("helix_rod");  ~world [-] the fixed frame ("world");  ~gripper [-] the gripper's frame
-  ("gripper");  ~adapter_rpy [rad] gripper -> grip_frame rotation ([0, -pi/2, 0]);  ~goal [L] ([0.8, 0.1, 0.0]);
+  ("gripper");  ~adapter_rpy [rad] gripper -> grip_frame rotation ([0, -pi/2, 0]);  ~goal [L] ([0.7, 0.2, 0.0]);
   ~goal_rotation [rad] rotation vector of the goal's frame ([0, 0, 0]);  ~steps [-] poses of the straight preview
   (5);  ~rate [Hz] gripper steps a second (10);  ~hold [s] pause after each
   stage (0);  ~loops [-] 0: forever (back and forth), else that many (1);  ~timeout [s] wait for one answer (10);
   ~print [-] print every step (false);  ~stop_after [-] a stage name (start, preview, plan, following, goal): stay
   there, the gripper held, until shut down (scripts/manipulation_strip.sh takes its pictures so; "": run on).
 Each stage prints a line "[stage] <name>: ..." .
+
+The default goal (0.7, 0.2, 0) L is one for which the straight gripper motion in ~steps 5 from the straight rod
+snaps, at its first pose, and the planner finds a path that does not (in about 0.15 s). The issue's example
+(0.8, 0.1, 0) L no longer snaps in 5 steps: its straight motion only passes near-neutral shapes next to the
+straight rod (margins below 1e-3: not safe, but no snap), so it would not show a snap in red.
 Exit status: 0 when every stage did what it says; 1 when one did not (the preview fails, no plan, the plan is not
 safe, the rod did not follow); 2 on invalid parameters.
 """
@@ -215,7 +220,7 @@ class Demo:
         self.world = str(rospy.get_param("~world", "world"))
         self.gripper_frame = str(rospy.get_param("~gripper", "gripper"))
         rpy = [float(x) for x in rospy.get_param("~adapter_rpy", [0.0, -math.pi / 2, 0.0])]
-        goal = [float(x) for x in rospy.get_param("~goal", [0.8, 0.1, 0.0])]
+        goal = [float(x) for x in rospy.get_param("~goal", [0.7, 0.2, 0.0])]
         rot = [float(x) for x in rospy.get_param("~goal_rotation", [0.0, 0.0, 0.0])]
         self.steps = int(rospy.get_param("~steps", 5))
         self.rate = float(rospy.get_param("~rate", 10.0))

@@ -7,8 +7,8 @@
 # Extra arguments go to roslaunch, e.g.  bash scripts/run_manipulation_demo.sh print:=true rviz:=false
 #   --no-build (first argument): use the workspace as it is (already built; sourced, or $HELIX_ROD_WS).
 # Exit status: the demo's (scripts/roslaunch_until.py): 0 when every stage did what it says, or after Ctrl-C;
-# non-zero when one did not (no snap on the straight motion, no plan, the plan unsafe, the rod not following), the
-# node failed, or the build did.
+# non-zero when one did not (the preview failed, no plan, the plan unsafe, the rod not following), the node failed,
+# or the build did.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 prepare_demo "${1:-}"

@@ -2,8 +2,9 @@
 """The headless manipulation demo as a user runs it: `bash scripts/run_manipulation_demo.sh` without a DISPLAY (here
 with --no-build, in the workspace under test) must end by itself with exit status 0 and without an error banner
 ("has died", "REQUIRED process", a traceback), after every stage it prints: the straight gripper motion previewed
-(not safe for the issue's example: near-neutral shapes next to the straight rod, margins below 1e-3), the plan (previewed safe), the gripper half way and at the
-goal with the rod in the planned goal equilibrium. A goal beyond the rod's reach must fail (exit 2).
+(for the default goal (0.7, 0.2, 0) L in 5 steps from the straight rod it snaps at its first pose), the plan
+(previewed safe), the gripper half way and at the goal with the rod in the planned goal equilibrium. A goal beyond
+the rod's reach must fail (exit 2).
 """
 import os
 import re
@@ -34,8 +35,7 @@ class TestManipulationDemo(unittest.TestCase):
             self.assertNotIn(banner, out, "error banner %r in the output:\n%s" % (banner, out))
         stages = [l.split("[stage] ", 1)[1] for l in out.splitlines() if "[stage] " in l]
         self.assertEqual([s.split(":", 1)[0] for s in stages], ["start", "preview", "plan", "following", "goal"], out)
-        self.assertTrue(re.match(r"preview: the straight gripper motion (snaps at pose \d+ of \d+|does not snap but is "
-                                 r"not safe)", stages[1]), stages[1])
+        self.assertTrue(stages[1].startswith("preview: the straight gripper motion snaps at pose 1 of 5 "), stages[1])
         self.assertIn("previewed safe", stages[2])
         m = re.search(r"base force within (\S+) N of the plan's", stages[4])
         self.assertTrue(m, stages[4])
