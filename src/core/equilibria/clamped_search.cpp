@@ -162,28 +162,23 @@ struct Basins {
     for (const Vec& s : found)
       if (dist(s, x) < radius) return;
     starts.push_back(x);
-    if (!solve(&x)) return;
-    for (const Vec& s : found) {
-      const double sc = 1.0 + std::max(s.template lpNorm<Eigen::Infinity>(), x.template lpNorm<Eigen::Infinity>());
-      if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
-    }
-    found.push_back(x);
+    if (solve(&x) && !known(x)) found.push_back(x);
   }
   /// Newton from @p x, the exact image of a solution under a symmetry of the target: it converges at once, so only a
   /// solution already there skips it (an earlier start nearby may have gone elsewhere).
   template <class Solve>
   void tryImage(Vec x, Solve solve) {
-    for (const Vec& s : found) {
-      const double sc = 1.0 + std::max(s.template lpNorm<Eigen::Infinity>(), x.template lpNorm<Eigen::Infinity>());
-      if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
-    }
+    if (known(x)) return;
     starts.push_back(x);
-    if (!solve(&x)) return;
+    if (solve(&x) && !known(x)) found.push_back(x);
+  }
+  /// @p x is one of the solutions found (1e-6, scaled).
+  bool known(const Vec& x) const {
     for (const Vec& s : found) {
       const double sc = 1.0 + std::max(s.template lpNorm<Eigen::Infinity>(), x.template lpNorm<Eigen::Infinity>());
-      if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return;
+      if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return true;
     }
-    found.push_back(x);
+    return false;
   }
 };
 

@@ -163,8 +163,8 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
   // Roots and the stable differences (1 -+ g_i, g_j - g_i) they feed.
   double g1, g2, g3, dg, g31, g32, om1, op1, om2, op2;
   const double S = B / p;  // g1 + g2 + g3
-  if (fm.f <= noise) {
-    // Helix: a double root within rounding. Its centre g0 (critical point) is well conditioned.
+  // Helix: a double root within rounding. Its centre g0 (critical point) is well conditioned.
+  auto helixRoots = [&] {
     cv.is_helix = true;
     g1 = g2 = gmax;
     g3 = S - 2.0 * gmax;
@@ -172,6 +172,9 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
     g31 = g32 = g3 - gmax;
     om1 = om2 = 1.0 - gmax;
     op1 = op2 = 1.0 + gmax;
+  };
+  if (fm.f <= noise) {
+    helixRoots();
   } else {
     // g1: the turning point on the far side of the maximum from e; f is monotone on its bracket.
     g1 = p > 0.0 ? bracketRoot(c, -1.0, gmax) : bracketRoot(c, gmax, 1.0);
@@ -229,16 +232,7 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
       g31 = x3 - op1;
       dg = x2 - op1;
     }
-    if (!(dg * p > 0.0)) {
-      // The split is below what double precision resolves: the helix.
-      cv.is_helix = true;
-      g1 = g2 = gmax;
-      g3 = S - 2.0 * gmax;
-      dg = 0.0;
-      g31 = g32 = g3 - gmax;
-      om1 = om2 = 1.0 - gmax;
-      op1 = op2 = 1.0 + gmax;
-    }
+    if (!(dg * p > 0.0)) helixRoots();  // the split is below what double precision resolves: the helix
   }
   (void)gmin;
   (void)gmin;

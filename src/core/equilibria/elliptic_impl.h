@@ -274,22 +274,28 @@ T carlsonRJ(const T& x0, const T& y0, const T& z0, const T& p0) {
   return f * ser / (A * sqrt(A)) + 6.0 * sum;
 }
 
+/// Carlson's arguments checked and scaled by 2^-e into the range of the series; false when they are not usable.
+template <class T>
+bool carlsonPrepare(T* x, T* y, T* z, int* e) {
+  using std::ldexp;
+  if (!carlsonArgsOk({value(*x), value(*y), value(*z)})) return false;
+  *e = carlsonScale({value(*x), value(*y), value(*z)});
+  if (*e != 0) *x = ldexp(*x, -*e), *y = ldexp(*y, -*e), *z = ldexp(*z, -*e);
+  return true;
+}
+
 template <class T>
 T rfImpl(T x, T y, T z) {
-  using std::ldexp;
-  if (!carlsonArgsOk({value(x), value(y), value(z)})) return T(std::nan(""));
-  const int e = carlsonScale({value(x), value(y), value(z)});
-  if (e != 0) x = ldexp(x, -e), y = ldexp(y, -e), z = ldexp(z, -e);
+  int e = 0;
+  if (!carlsonPrepare(&x, &y, &z, &e)) return T(std::nan(""));
   const double lolim = 5.0 * std::numeric_limits<double>::min();
   if (x + y < lolim || x + z < lolim || y + z < lolim) return T(std::nan(""));
   return unscale(carlsonRF(x, y, z), e, 1);  // R_F(l x) = R_F(x) / sqrt(l)
 }
 template <class T>
 T rdImpl(T x, T y, T z) {
-  using std::ldexp;
-  if (!carlsonArgsOk({value(x), value(y), value(z)})) return T(std::nan(""));
-  const int e = carlsonScale({value(x), value(y), value(z)});
-  if (e != 0) x = ldexp(x, -e), y = ldexp(y, -e), z = ldexp(z, -e);
+  int e = 0;
+  if (!carlsonPrepare(&x, &y, &z, &e)) return T(std::nan(""));
   const double lolim = 2.0 / std::pow(std::numeric_limits<double>::max(), 2.0 / 3.0);
   if (x + y < lolim || z < lolim) return T(std::nan(""));
   return unscale(carlsonRD(x, y, z), e, 3);  // R_D(l x) = R_D(x) / l^1.5

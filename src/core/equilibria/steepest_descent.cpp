@@ -307,6 +307,12 @@ bool finiteStart(const DescentStart* s) {
   return std::isfinite(c.a) && std::isfinite(c.l) && std::isfinite(c.m) && std::isfinite(c.p);
 }
 
+/// The checks every descent entry point shares after its own load checks: a finite start and a valid rod.
+std::string startAndRodError(const Rod& rod, const DescentStart* start) {
+  if (!finiteStart(start)) return "start is not finite (NaN or Inf)";
+  return rodError(rod);
+}
+
 /// Fills the result's descent fields and marks a non-converged branch.
 void finish(const DescentOutcome& o, SteepestDescentResult* res) {
   res->converged = o.converged;
@@ -627,9 +633,7 @@ SteepestDescentResult steepestDescentAxial(const Rod& rod, double F, double M_pa
   const auto t0 = std::chrono::steady_clock::now();
   if (!std::isfinite(F) || !std::isfinite(M_par) || !std::isfinite(M3))
     return failure("axial_force, axial_moment and twist_moment must be finite", t0);
-  if (!finiteStart(start)) return failure("start is not finite (NaN or Inf)", t0);
-  const std::string rodErr = rodError(rod);
-  if (!rodErr.empty()) return failure(rodErr, t0);
+  if (const std::string e = startAndRodError(rod, start); !e.empty()) return failure(e, t0);
   if (F == 0.0 && M_par == 0.0 && M3 == 0.0)
     return failure("zero force and torque: an unloaded rod has no helix axis", t0);
   if (F == 0.0) return failure("F = 0: p = 0, not handled by the descent (use solveAxial)", t0);
@@ -702,9 +706,7 @@ SteepestDescentResult steepestDescentGeometry(const Rod& rod, double radius, dou
   const auto t0 = std::chrono::steady_clock::now();
   if (!std::isfinite(radius) || !std::isfinite(beta) || !std::isfinite(F))
     return failure("radius, beta and axial_force must be finite", t0);
-  if (!finiteStart(start)) return failure("start is not finite (NaN or Inf)", t0);
-  const std::string rodErr = rodError(rod);
-  if (!rodErr.empty()) return failure(rodErr, t0);
+  if (const std::string e = startAndRodError(rod, start); !e.empty()) return failure(e, t0);
   if (!(radius > 0.0)) return failure("radius must be > 0", t0);
   const double bw = std::remainder(beta, 2.0 * kPi);
   if (bw == 0.0 || std::fabs(bw) >= kPi) return failure("|beta| must be in (0, pi)", t0);

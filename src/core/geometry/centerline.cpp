@@ -122,20 +122,11 @@ void buildTube(const std::vector<CenterlineSample>& samples, double radius, int 
       // Quad (i,j) (i,j+1) (i+1,j+1) (i+1,j): counter-clockwise seen from outside for a right-handed (t, y, z) frame.
       const std::size_t j1 = (j + 1 == m) ? 0 : j + 1;
       const std::size_t a = i * m + j, b = i * m + j1, c = (i + 1) * m + j1, d = (i + 1) * m + j;
-      v[0] = ringPos[a];
-      v[1] = ringPos[b];
-      v[2] = ringPos[c];
-      v[3] = ringPos[a];
-      v[4] = ringPos[c];
-      v[5] = ringPos[d];
+      const std::size_t corners[6] = {a, b, c, a, c, d};  // two triangles
+      for (int k = 0; k < 6; ++k) v[k] = ringPos[corners[k]];
       v += 6;
       if (nv) {
-        nv[0] = ringDir[a];
-        nv[1] = ringDir[b];
-        nv[2] = ringDir[c];
-        nv[3] = ringDir[a];
-        nv[4] = ringDir[c];
-        nv[5] = ringDir[d];
+        for (int k = 0; k < 6; ++k) nv[k] = ringDir[corners[k]];
         nv += 6;
       }
     }

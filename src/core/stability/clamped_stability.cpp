@@ -39,23 +39,6 @@ Vec3 rotationVector(const Quat& q) {
   return ang * ax;
 }
 
-/// The equilibrium defined by a chart, under its own tip load and at its own tip pose (a start for the solvers).
-ClampedEquilibrium equilibriumOf(const ClampedRod& c) {
-  ClampedEquilibrium e;
-  e.rod = c;
-  e.status = c.status;
-  e.base_force = c.base_force;
-  e.base_moment = c.base_moment;
-  e.tip_pose = clampedPose(c, c.rod.length);
-  e.tip_moment = clampedState(c, c.rod.length).m;
-  e.energy = clampedEnergy(c);
-  e.max_curvature = clampedMaxCurvature(c);
-  e.constants = c.constants;
-  e.roots = c.roots;
-  e.k2 = c.k2;
-  return e;
-}
-
 /// Total potential used to rank snap candidates: elastic energy, minus the dead force's work for a cantilever.
 double totalPotential(const ClampedEquilibrium& e, StabilityBoundary boundary) {
   return boundary == StabilityBoundary::CANTILEVER ? e.energy - e.base_force.dot(e.tip_pose.position) : e.energy;
@@ -372,7 +355,7 @@ SnapResult snapOnce(const Rod& rod, const ClampedEquilibrium& start, StabilityBo
       if ((xe - x0).norm() <= 1e-4 * std::max(1.0, x0.norm())) continue;  // back to the start
       ClampedRod c;
       P.chart(x, &c);
-      ClampedEquilibrium e = equilibriumOf(c);
+      ClampedEquilibrium e = clampedEquilibrium(c);  // under its own tip load, at its own tip pose
       const double load_scale = P.M.norm() + P.F.norm() * L;
       e.residual = held ? std::max((e.tip_pose.position - P.tip.position).norm() / L,
                                    rotationVector(P.tip.orientation.normalized().conjugate() *

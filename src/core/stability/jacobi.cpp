@@ -46,13 +46,11 @@ double brentRoot(const std::function<double(double)>& f, double a, double b, dou
       fc = fa;
       d = e = b - a;
     }
-    if (std::fabs(fc) < std::fabs(fb)) {
+    if (std::fabs(fc) < std::fabs(fb)) {  // b the best so far: a = b, and b, c exchanged
       a = b;
-      b = c;
-      c = a;
       fa = fb;
-      fb = fc;
-      fc = fa;
+      std::swap(b, c);
+      std::swap(fb, fc);
     }
     const double tol = 2.0 * kEps * std::fabs(b) + 0.5 * xtol;
     const double m = 0.5 * (c - b);
