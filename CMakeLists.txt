@@ -43,7 +43,7 @@ helix_rod_manipulation_library()
 # --- ROS node --------------------------------------------------------------------------------------
 add_library(helix_rod_ros src/node/rod_node.cpp src/node/parameters.cpp src/node/frame_resolver.cpp
   src/node/tf_output.cpp src/node/display.cpp src/node/markers.cpp src/node/diagnostics.cpp src/node/solve_service.cpp
-  src/node/conversions.cpp src/node/constants_topic.cpp src/node/grip_follower.cpp src/node/preview_service.cpp
+  src/node/conversions.cpp src/node/grip_follower.cpp src/node/preview_service.cpp
   src/node/plan_service.cpp)
 target_include_directories(helix_rod_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 # The manipulation room (preview, planner, gravity) serves ~preview_tip_path and ~plan_tip_path.
@@ -93,7 +93,7 @@ if(CATKIN_ENABLE_TESTING)
   # The parameter tables against cfg/HelixRod.cfg (no master needed).
   catkin_add_gtest(test_parameters test/node/test_parameters.cpp)
   target_link_libraries(test_parameters helix_rod_ros ${GTEST_MAIN_LIBRARIES})
-  add_rostest_gtest(test_node test/node/test_node.test test/node/test_node.cpp test/node/constants_message.cpp)
+  add_rostest_gtest(test_node test/node/test_node.test test/node/test_node.cpp)
   target_link_libraries(test_node helix_rod_ros helix_rod_reference ${catkin_LIBRARIES})
   add_dependencies(test_node ${PROJECT_NAME}_generate_messages_cpp)
   add_rostest(test/node/test_fixed_samples.test DEPENDENCIES test_node)

@@ -17,7 +17,7 @@
 #include "helix_rod/reference/cosserat.h"
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace bench {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -268,4 +268,4 @@ Timing medianTime(Fn&& f, double budget, int min_samples = 5, int max_samples = 
 }
 
 }  // namespace bench
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -40,8 +40,8 @@
 #define CALLGRIND_TOGGLE_COLLECT
 #endif
 
-using namespace helix_rod;
-using namespace helix_rod::bench;
+using namespace helix_rod::core;
+using namespace helix_rod::core::bench;
 
 namespace {
 

@@ -26,7 +26,8 @@
 
 namespace {
 
-using namespace helix_rod;
+using namespace helix_rod::core;
+namespace core = helix_rod::core;  // core::RodParameters, as the node writes it
 using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }

@@ -42,8 +42,8 @@
 
 #include "helix_rod/equilibria/steepest_descent.h"
 
-using namespace helix_rod;
-using namespace helix_rod::bench;
+using namespace helix_rod::core;
+using namespace helix_rod::core::bench;
 
 namespace {
 

@@ -39,7 +39,7 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/reference/shooting.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace bench {
 
 namespace {
@@ -515,7 +515,7 @@ int runClampedEvr(const std::string& dir, bool quick, bool plot, double budget, 
 }
 
 }  // namespace bench
-}  // namespace helix_rod
+}  // namespace helix_rod::core
 
 #ifdef HELIX_ROD_EVR_CLAMPED_MAIN
 int main(int argc, char** argv) {
@@ -535,6 +535,6 @@ int main(int argc, char** argv) {
     }
   }
   if (budget < 0.0) budget = quick ? 0.003 : 0.1;
-  return helix_rod::bench::runClampedEvr(out, quick, plot, budget, images);
+  return helix_rod::core::bench::runClampedEvr(out, quick, plot, budget, images);
 }
 #endif

@@ -9,7 +9,7 @@
 
 #include <string>
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace bench {
 
 /// Runs the report; writes DIR/clamped_error_vs_runtime.csv, clamped_naive_shooting.csv, clamped_evr.md, the gnuplot
@@ -18,4 +18,4 @@ namespace bench {
 int runClampedEvr(const std::string& dir, bool quick, bool plot, double budget, const std::string& images_dir = "");
 
 }  // namespace bench
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -18,7 +18,7 @@
 #include "helix_rod/stability/clamped_stability.h"
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace bench {
 
 namespace {
@@ -373,4 +373,4 @@ int runStabilityReport(const std::string& dir, bool quick, double budget, bool p
 }
 
 }  // namespace bench
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -4,7 +4,7 @@
 
 #include <string>
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace bench {
 
 /**
@@ -18,4 +18,4 @@ namespace bench {
 int runStabilityReport(const std::string& dir, bool quick, double budget, bool plot, const std::string& machine);
 
 }  // namespace bench
-}  // namespace helix_rod
+}  // namespace helix_rod::core

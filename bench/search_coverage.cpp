@@ -15,8 +15,8 @@
 
 #include "search_reference.h"
 
-using namespace helix_rod;
-using namespace helix_rod::search_reference;
+using namespace helix_rod::core;
+using namespace helix_rod::core::search_reference;
 
 namespace {
 

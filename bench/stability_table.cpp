@@ -14,7 +14,7 @@
 
 #include "stability_regimes.h"
 
-using namespace helix_rod::stability;
+using namespace helix_rod::core::stability;
 
 namespace {
 

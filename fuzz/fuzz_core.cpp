@@ -25,7 +25,7 @@
 #include "../test/core/stability_reference.h"
 #endif
 
-using namespace helix_rod;
+using namespace helix_rod::core;
 
 namespace {
 

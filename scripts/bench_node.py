@@ -508,12 +508,12 @@ def restart_node(procs, extra_args):
 # --- callgrind profile --------------------------------------------------------------------------------------
 PARTS = [  # (label, substring of the demangled function name); inclusive instructions, every caller
     ("wrench callback, all of it", "helix_rod::RodNode::subscribeInput<geometry_msgs::WrenchStamped_"),
-    ("core solve, every branch (solveWrench)", "helix_rod::solveWrench("),
-    ("continuation (followBranch)", "helix_rod::followBranch("),
-    ("stability verdict of the answered branch (helixStability)", "helix_rod::helixStability("),
-    ("configuration report (helixReport)", "helix_rod::helixReport("),
+    ("core solve, every branch (solveWrench)", "helix_rod::core::solveWrench("),
+    ("continuation (followBranch)", "helix_rod::core::followBranch("),
+    ("stability verdict of the answered branch (helixStability)", "helix_rod::core::helixStability("),
+    ("configuration report (helixReport)", "helix_rod::core::helixReport("),
     ("configuration message, a copy of the report (toConfigurationMsg)", "helix_rod::toConfigurationMsg("),
-    ("of which the self-contact scan (helixSelfContact)", "helix_rod::helixSelfContact("),
+    ("of which the self-contact scan (helixSelfContact)", "helix_rod::core::helixSelfContact("),
     ("tf lookup of the wrench's frame (FrameResolver::toLoad)", "helix_rod::FrameResolver::toLoad(geometry_msgs::WrenchStamped_"),
     ("tf send (sendTransform, at most 100 Hz)", "tf2_ros::TransformBroadcaster::sendTransform("),
     ("tf listener receiving /tf", "tf2_ros::TransformListener::subscription_callback"),

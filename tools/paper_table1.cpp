@@ -20,7 +20,8 @@
 #include "helix_rod/equilibria/general.h"
 #include "helix_rod/equilibria/helix.h"
 
-using namespace helix_rod;
+using namespace helix_rod::core;
+namespace core = helix_rod::core;  // core::RodParameters, as the node writes it
 
 namespace {
 

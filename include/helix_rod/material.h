@@ -8,13 +8,9 @@
 
 #include <string>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
-// The ROS message helix_rod::RodParameters has the same name. The core type lives in the inline namespace
-// `core`, so core code and ROS-free users write RodParameters, and ROS code, where both are visible, writes
-// helix_rod::core::RodParameters for this struct and helix_rod::RodParameters for the message.
-inline namespace core {
-
+// The ROS message helix_rod::RodParameters has the same name; this struct is helix_rod::core::RodParameters.
 /// Physical description of an isotropic rod with circular cross-section.
 struct RodParameters {
   double youngs_modulus = 3.89e9;  ///< E [Pa], > 0 (paper Table 1)
@@ -22,8 +18,6 @@ struct RodParameters {
   double diameter = 0.005;         ///< d [m], > 0 (paper Table 1: 0.5 cm)
   double length = 0.040;           ///< L [m], > 0 (paper Table 1: 40 mm)
 };
-
-}  // namespace core
 
 /// Bending stiffness A = E I and torsional stiffness C = G J [N m^2].
 struct Stiffness {
@@ -41,4 +35,4 @@ std::string validate(const core::RodParameters& rod);
 /// Stiffnesses of a valid rod (physics.md §1). Call validate() first.
 Stiffness stiffness(const core::RodParameters& rod);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

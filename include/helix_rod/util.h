@@ -13,7 +13,7 @@
 
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -29,4 +29,4 @@ std::string poseText(const Pose& p);
 /// Wall time since @p t0 [s] (steady clock).
 double secondsSince(std::chrono::steady_clock::time_point t0);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

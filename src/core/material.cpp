@@ -3,7 +3,7 @@
 #include <cmath>
 #include <sstream>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -38,4 +38,4 @@ Stiffness stiffness(const RodParameters& rod) {
   return s;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -2,7 +2,7 @@
 
 #include <sstream>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 std::string num(double v) {
   std::ostringstream os;
@@ -23,4 +23,4 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

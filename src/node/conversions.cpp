@@ -7,7 +7,7 @@ namespace helix_rod {
 namespace {
 /// A message with fields x, y, z (Point, Vector3) from @p v.
 template <class Message>
-Message xyzMsg(const Vec3& v) {
+Message xyzMsg(const core::Vec3& v) {
   Message m;
   m.x = v.x();
   m.y = v.y();
@@ -16,13 +16,13 @@ Message xyzMsg(const Vec3& v) {
 }
 }  // namespace
 
-geometry_msgs::Point toPointMsg(const Vec3& v) { return xyzMsg<geometry_msgs::Point>(v); }
+geometry_msgs::Point toPointMsg(const core::Vec3& v) { return xyzMsg<geometry_msgs::Point>(v); }
 
-geometry_msgs::Vector3 toVector3Msg(const Vec3& v) { return xyzMsg<geometry_msgs::Vector3>(v); }
+geometry_msgs::Vector3 toVector3Msg(const core::Vec3& v) { return xyzMsg<geometry_msgs::Vector3>(v); }
 
-Vec3 fromMsg(const geometry_msgs::Vector3& v) { return Vec3(v.x, v.y, v.z); }
+core::Vec3 fromMsg(const geometry_msgs::Vector3& v) { return core::Vec3(v.x, v.y, v.z); }
 
-geometry_msgs::Pose toPoseMsg(const Pose& p) {
+geometry_msgs::Pose toPoseMsg(const core::Pose& p) {
   geometry_msgs::Pose m;
   m.position = toPointMsg(p.position);
   m.orientation.x = p.orientation.x();
@@ -32,7 +32,7 @@ geometry_msgs::Pose toPoseMsg(const Pose& p) {
   return m;
 }
 
-geometry_msgs::Transform toTransformMsg(const Pose& p) {
+geometry_msgs::Transform toTransformMsg(const core::Pose& p) {
   const geometry_msgs::Pose m = toPoseMsg(p);
   geometry_msgs::Transform t;
   t.translation.x = m.position.x;
@@ -42,14 +42,14 @@ geometry_msgs::Transform toTransformMsg(const Pose& p) {
   return t;
 }
 
-geometry_msgs::Wrench toWrenchMsg(const Vec3& force, const Vec3& torque) {
+geometry_msgs::Wrench toWrenchMsg(const core::Vec3& force, const core::Vec3& torque) {
   geometry_msgs::Wrench w;
   w.force = toVector3Msg(force);
   w.torque = toVector3Msg(torque);
   return w;
 }
 
-RodConfiguration toConfigurationMsg(RodReport r, const std_msgs::Header& header) {
+RodConfiguration toConfigurationMsg(core::RodReport r, const std_msgs::Header& header) {
   RodConfiguration c;
   c.header = header;
 #define HELIX_ROD_COPY(field) c.field = std::move(r.field);
@@ -71,17 +71,18 @@ RodConfiguration toConfigurationMsg(RodReport r, const std_msgs::Header& header)
   return c;
 }
 
-RodConfiguration errorConfiguration(Status status, const std::string& message, const std_msgs::Header& header) {
-  return toConfigurationMsg(errorReport(status, message), header);
+RodConfiguration errorConfiguration(core::Status status, const std::string& message, const std_msgs::Header& header) {
+  return toConfigurationMsg(core::errorReport(status, message), header);
 }
 
-void toPathMsg(const std::vector<CenterlineSample>& samples, const std_msgs::Header& header, nav_msgs::Path* path) {
+void toPathMsg(const std::vector<core::CenterlineSample>& samples, const std_msgs::Header& header,
+               nav_msgs::Path* path) {
   path->header = header;
   path->poses.resize(samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i) {
     geometry_msgs::PoseStamped& ps = path->poses[i];
     ps.header = header;
-    ps.pose = toPoseMsg(Pose{samples[i].position, samples[i].orientation});
+    ps.pose = toPoseMsg(core::Pose{samples[i].position, samples[i].orientation});
   }
 }
 
@@ -104,8 +105,9 @@ void markerBase(const std_msgs::Header& header, const std::string& ns, int id, u
 }
 }  // namespace
 
-void toLineMarker(const std::vector<CenterlineSample>& samples, const std_msgs::Header& header, const std::string& ns,
-                  int id, double width, const std::vector<double>& rgba, visualization_msgs::Marker* m) {
+void toLineMarker(const std::vector<core::CenterlineSample>& samples, const std_msgs::Header& header,
+                  const std::string& ns, int id, double width, const std::vector<double>& rgba,
+                  visualization_msgs::Marker* m) {
   markerBase(header, ns, id, visualization_msgs::Marker::LINE_STRIP, rgba, m);
   m->scale.x = width;  // LINE_STRIP: scale.x is the line width [m]
   m->scale.y = m->scale.z = 0.0;
@@ -113,8 +115,8 @@ void toLineMarker(const std::vector<CenterlineSample>& samples, const std_msgs::
   for (std::size_t i = 0; i < samples.size(); ++i) m->points[i] = toPointMsg(samples[i].position);
 }
 
-void toTubeMarker(const std::vector<Vec3>& vertices, const std_msgs::Header& header, const std::string& ns, int id,
-                  const std::vector<double>& rgba, visualization_msgs::Marker* m) {
+void toTubeMarker(const std::vector<core::Vec3>& vertices, const std_msgs::Header& header, const std::string& ns,
+                  int id, const std::vector<double>& rgba, visualization_msgs::Marker* m) {
   markerBase(header, ns, id, visualization_msgs::Marker::TRIANGLE_LIST, rgba, m);
   m->points.resize(vertices.size());
   for (std::size_t i = 0; i < vertices.size(); ++i) m->points[i] = toPointMsg(vertices[i]);

@@ -7,7 +7,7 @@
 
 namespace helix_rod {
 
-Display::Display(ros::NodeHandle& nh, const std::string& name, const NodeParameters& p) : name_(name), p_(p) {
+Display::Display(ros::NodeHandle& nh, const std::string& name, const core::NodeParameters& p) : name_(name), p_(p) {
   // A newcomer gets the latched message; if the latest outcome was not drawn yet (nobody watched), draw it now.
   const ros::SubscriberStatusCallback connected = [this](const ros::SingleSubscriberPublisher&) { request(true); };
   path_pub_ = nh.advertise<nav_msgs::Path>("centerline", 1, connected, ros::SubscriberStatusCallback(),
@@ -25,13 +25,13 @@ void Display::stop() {
   timer_.stop();
 }
 
-void Display::configure(const NodeParameters& p, bool redraw) {
+void Display::configure(const core::NodeParameters& p, bool redraw) {
   std::lock_guard<std::mutex> lock(mutex_);
   p_ = p;
   if (redraw && have_) path_stale_ = markers_stale_ = true;
 }
 
-void Display::show(FollowOutcome&& o, const RodConfiguration::ConstPtr& config, const std_msgs::Header& header) {
+void Display::show(core::FollowOutcome&& o, const RodConfiguration::ConstPtr& config, const std_msgs::Header& header) {
   std::lock_guard<std::mutex> lock(mutex_);
   have_ = true;
   if (o.helix)
@@ -69,7 +69,7 @@ bool Display::take(bool forced, Frame* f, double* wait) {
       return false;
     }
   }
-  if (!shape_) shape_ = std::make_shared<HelixShape>(branch_);
+  if (!shape_) shape_ = std::make_shared<core::HelixShape>(branch_);
   f->shape = shape_;
   f->header = header_;
   f->p = p_;
@@ -102,7 +102,7 @@ void Display::draw(const Frame& f) {
   if (f.path) {
     const nav_msgs::Path::Ptr path = boost::make_shared<nav_msgs::Path>();
     if (f.p.publish_centerline) {
-      f.shape->sample(pathSamples(*f.shape, sceneOptions(f.p, f.p.rod.diameter)), &buffers_.samples);
+      f.shape->sample(core::pathSamples(*f.shape, core::sceneOptions(f.p, f.p.rod.diameter)), &buffers_.samples);
       toPathMsg(buffers_.samples, f.header, path.get());
     } else {
       path->header = f.header;  // switched off live: an empty path, so that a latched old one does not stay

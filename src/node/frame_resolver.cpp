@@ -21,33 +21,33 @@ void FrameResolver::setTimeout(double timeout) {
   timeout_ = timeout;
 }
 
-bool FrameResolver::toLoad(const geometry_msgs::WrenchStamped& w, Load* load, std::string* error) {
+bool FrameResolver::toLoad(const geometry_msgs::WrenchStamped& w, core::Load* load, std::string* error) {
   if (!finite(w.wrench.force) || !finite(w.wrench.torque)) {
     *error = "wrench contains NaN or Inf";
     return false;
   }
-  Pose T;
+  core::Pose T;
   if (!lookupToBase(w.header.frame_id, w.header.stamp, "the wrench", &T, error)) return false;
   // Only the rotation applies: the torque is always taken about the tip point.
-  *load = Load::wrench(T.orientation * fromMsg(w.wrench.force), T.orientation * fromMsg(w.wrench.torque));
+  *load = core::Load::wrench(T.orientation * fromMsg(w.wrench.force), T.orientation * fromMsg(w.wrench.torque));
   return true;
 }
 
-bool FrameResolver::toLoad(const geometry_msgs::PoseStamped& p, Load* load, std::string* error) {
-  Pose in, T;
+bool FrameResolver::toLoad(const geometry_msgs::PoseStamped& p, core::Load* load, std::string* error) {
+  core::Pose in, T;
   if (!checkedPose(p.pose, &in, error)) return false;
   if (!lookupToBase(p.header.frame_id, p.header.stamp, "the tip pose", &T, error)) return false;
   // The whole pose: p_base = t + R p, q_base = q_T q.
-  Pose tip{T.position + T.orientation * in.position, (T.orientation * in.orientation).normalized()};
+  core::Pose tip{T.position + T.orientation * in.position, (T.orientation * in.orientation).normalized()};
   if (!tip.position.allFinite() || !tip.orientation.coeffs().allFinite()) {
     *error = "the transform of frame '" + p.header.frame_id + "' is not finite";
     return false;
   }
-  *load = Load::tipPose(tip);
+  *load = core::Load::tipPose(tip);
   return true;
 }
 
-bool FrameResolver::toLoad(const AxialLoad& a, Load* load, std::string* error) {
+bool FrameResolver::toLoad(const AxialLoad& a, core::Load* load, std::string* error) {
   if (!std::isfinite(a.axial_force) || !std::isfinite(a.axial_moment) || !std::isfinite(a.twist_moment)) {
     *error = "axial load contains NaN or Inf";
     return false;
@@ -57,17 +57,17 @@ bool FrameResolver::toLoad(const AxialLoad& a, Load* load, std::string* error) {
              "' (its axis is +z there)";
     return false;
   }
-  *load = Load::axial(a.axial_force, a.axial_moment, a.twist_moment);
+  *load = core::Load::axial(a.axial_force, a.axial_moment, a.twist_moment);
   return true;
 }
 
-bool FrameResolver::toLoad(const ConstantsInput& c, Load* load, std::string* error) {
+bool FrameResolver::toLoad(const EllipticConstants& c, core::Load* load, std::string* error) {
   if (!inBaseFrame(c.header.frame_id)) {
     *error = "constants in frame '" + c.header.frame_id + "': they must be given in the base frame '" + base_ +
              "' (their axis is +z there)";
     return false;
   }
-  *load = Load::elliptic(core::EllipticConstants{c.a, c.l, c.m, c.p});
+  *load = core::Load::elliptic(core::EllipticConstants{c.a, c.l, c.m, c.p});
   return true;
 }
 
@@ -82,7 +82,7 @@ double FrameResolver::listenerAge(double* timeout) {
 }
 
 bool FrameResolver::lookup(const std::string& frame, const ros::Time& time, double timeout, const std::string& what,
-                           Pose* T, ros::Time* stamp, std::string* error) {
+                           core::Pose* T, ros::Time* stamp, std::string* error) {
   try {
     const geometry_msgs::TransformStamped t = buffer_.lookupTransform(base_, frame, time, ros::Duration(timeout));
     Eigen::Quaterniond q;
@@ -97,10 +97,10 @@ bool FrameResolver::lookup(const std::string& frame, const ros::Time& time, doub
   }
 }
 
-bool FrameResolver::lookupToBase(const std::string& frame, const ros::Time& stamp, const std::string& what, Pose* T,
-                                 std::string* error) {
+bool FrameResolver::lookupToBase(const std::string& frame, const ros::Time& stamp, const std::string& what,
+                                 core::Pose* T, std::string* error) {
   if (inBaseFrame(frame)) {
-    *T = Pose{};
+    *T = core::Pose{};
     return true;
   }
   double timeout = 0.0;
@@ -110,11 +110,11 @@ bool FrameResolver::lookupToBase(const std::string& frame, const ros::Time& stam
   return lookup(frame, stamp, timeout, what, T, nullptr, error);
 }
 
-bool FrameResolver::latestToBase(const std::string& frame, Pose* T, ros::Time* stamp, std::string* error,
+bool FrameResolver::latestToBase(const std::string& frame, core::Pose* T, ros::Time* stamp, std::string* error,
                                  bool* warming_up) {
   *warming_up = false;
   if (inBaseFrame(frame)) {
-    *T = Pose{};
+    *T = core::Pose{};
     *stamp = ros::Time();
     return true;
   }
@@ -125,7 +125,7 @@ bool FrameResolver::latestToBase(const std::string& frame, Pose* T, ros::Time* s
   return false;
 }
 
-bool FrameResolver::checkedPose(const geometry_msgs::Pose& m, Pose* out, std::string* error) {
+bool FrameResolver::checkedPose(const geometry_msgs::Pose& m, core::Pose* out, std::string* error) {
   const auto& q = m.orientation;
   if (!std::isfinite(m.position.x) || !std::isfinite(m.position.y) || !std::isfinite(m.position.z)) {
     *error = "tip pose position contains NaN or Inf";
@@ -137,12 +137,12 @@ bool FrameResolver::checkedPose(const geometry_msgs::Pose& m, Pose* out, std::st
   }
   const double norm = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
   if (!(std::fabs(norm - 1.0) <= kQuaternionTolerance)) {
-    *error = "tip pose orientation is not a unit quaternion (norm " + num(norm) + ", within " +
-             num(kQuaternionTolerance) + " of 1 is needed; (0, 0, 0, 0) is not a rotation: identity is w = 1)";
+    *error = "tip pose orientation is not a unit quaternion (norm " + core::num(norm) + ", within " +
+             core::num(kQuaternionTolerance) + " of 1 is needed; (0, 0, 0, 0) is not a rotation: identity is w = 1)";
     return false;
   }
-  out->position = Vec3(m.position.x, m.position.y, m.position.z);
-  out->orientation = Quat(q.w, q.x, q.y, q.z).normalized();
+  out->position = core::Vec3(m.position.x, m.position.y, m.position.z);
+  out->orientation = core::Quat(q.w, q.x, q.y, q.z).normalized();
   return true;
 }
 

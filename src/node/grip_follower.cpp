@@ -5,7 +5,7 @@
 
 namespace helix_rod {
 
-GripFollower::GripFollower(ros::NodeHandle& nh, FrameResolver& frames, const NodeParameters& p, Apply apply,
+GripFollower::GripFollower(ros::NodeHandle& nh, FrameResolver& frames, const core::NodeParameters& p, Apply apply,
                            Report report)
     : frames_(frames), apply_(std::move(apply)), report_(std::move(report)) {
   timer_ = nh.createWallTimer(ros::WallDuration(1.0 / p.follow_rate), &GripFollower::tick, this, false, false);
@@ -19,11 +19,11 @@ void GripFollower::stop() {
   timer_.stop();
 }
 
-double GripFollower::poseMove(const Pose& a, const Pose& b, double length) {
+double GripFollower::poseMove(const core::Pose& a, const core::Pose& b, double length) {
   return std::max((b.position - a.position).norm(), length * a.orientation.angularDistance(b.orientation));
 }
 
-void GripFollower::configure(const NodeParameters& p) {
+void GripFollower::configure(const core::NodeParameters& p) {
   bool run = false, set_period = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -58,7 +58,7 @@ void GripFollower::tick(const ros::WallTimerEvent&) {
     frame = frame_;
   }
   if (frame.empty()) return;
-  Pose tip;
+  core::Pose tip;
   ros::Time stamp;
   std::string error;
   bool warming_up = false;

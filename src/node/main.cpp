@@ -7,7 +7,7 @@
 int main(int argc, char** argv) {
   ros::init(argc, argv, "helix_rod");
   ros::NodeHandle pnh("~");
-  helix_rod::NodeParameters params;
+  helix_rod::core::NodeParameters params;
   if (!helix_rod::readParameters(pnh, &params)) {
     ROS_FATAL("helix_rod: invalid parameters, shutting down");
     return 2;

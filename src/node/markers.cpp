@@ -13,17 +13,18 @@ namespace helix_rod {
 namespace {
 
 /// One CYLINDER from the shape's base to its tip (CYLINDER scale.x/y are the diameter).
-void cylinderMarker(const DrawableShape& shape, const NodeParameters& p, const std_msgs::Header& h,
+void cylinderMarker(const core::DrawableShape& shape, const core::NodeParameters& p, const std_msgs::Header& h,
                     visualization_msgs::Marker* m) {
-  const Vec3 base = shape.basePose().position, tip = shape.tipPose().position;
+  const core::Vec3 base = shape.basePose().position, tip = shape.tipPose().position;
   const double len = (tip - base).norm();
   m->header = h;
   m->ns = "tube";
   m->id = 0;
   m->type = visualization_msgs::Marker::CYLINDER;
   m->action = visualization_msgs::Marker::ADD;
-  const Quat q = Quat::FromTwoVectors(Vec3::UnitZ(), len > 0.0 ? Vec3((tip - base) / len) : Vec3::UnitZ());
-  m->pose = toPoseMsg(Pose{0.5 * (base + tip), q});
+  const core::Quat q =
+      core::Quat::FromTwoVectors(core::Vec3::UnitZ(), len > 0.0 ? core::Vec3((tip - base) / len) : core::Vec3::UnitZ());
+  m->pose = toPoseMsg(core::Pose{0.5 * (base + tip), q});
   m->scale.x = m->scale.y = p.rod.diameter;
   m->scale.z = len;
   m->color.r = p.tube_color[0];
@@ -32,10 +33,10 @@ void cylinderMarker(const DrawableShape& shape, const NodeParameters& p, const s
   m->color.a = p.tube_color[3];
 }
 
-void tubeMarker(const DrawableShape& shape, const NodeParameters& p, const std_msgs::Header& h,
+void tubeMarker(const core::DrawableShape& shape, const core::NodeParameters& p, const std_msgs::Header& h,
                 const std::string& name, MarkerBuffers* b, visualization_msgs::Marker* m) {
   const double d = p.rod.diameter;
-  const ScenePlan plan = planScene(shape, sceneOptions(p, d));
+  const core::ScenePlan plan = core::planScene(shape, core::sceneOptions(p, d));
   if (!plan.warning.empty() && plan.warning != b->last_warning)
     ROS_WARN("%s: simplified the drawing: %s", name.c_str(), plan.warning.c_str());
   b->last_warning = plan.warning;
@@ -47,16 +48,16 @@ void tubeMarker(const DrawableShape& shape, const NodeParameters& p, const std_m
   if (plan.lines) {
     toLineMarker(b->samples, h, "tube", 0, d, p.tube_color, m);
   } else {
-    buildTube(b->samples, 0.5 * d, plan.sides, &b->vertices, nullptr, plan.caps);
+    core::buildTube(b->samples, 0.5 * d, plan.sides, &b->vertices, nullptr, plan.caps);
     toTubeMarker(b->vertices, h, "tube", 0, p.tube_color, m);
   }
 }
 
 }  // namespace
 
-void addRodMarkers(const DrawableShape& shape, const NodeParameters& p, const std_msgs::Header& h,
-                   const std::string& label, const Vec3& label_at, const std::string& name, MarkerBuffers* buffers,
-                   visualization_msgs::MarkerArray* arr) {
+void addRodMarkers(const core::DrawableShape& shape, const core::NodeParameters& p, const std_msgs::Header& h,
+                   const std::string& label, const core::Vec3& label_at, const std::string& name,
+                   MarkerBuffers* buffers, visualization_msgs::MarkerArray* arr) {
   const double d = p.rod.diameter;
   visualization_msgs::Marker clear;
   clear.header = h;
@@ -74,7 +75,7 @@ void addRodMarkers(const DrawableShape& shape, const NodeParameters& p, const st
     t.id = 0;
     t.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
     t.action = visualization_msgs::Marker::ADD;
-    t.pose.position = toPointMsg(label_at + Vec3(0.0, 0.0, 1.5 * d));
+    t.pose.position = toPointMsg(label_at + core::Vec3(0.0, 0.0, 1.5 * d));
     t.pose.orientation.w = 1.0;
     t.scale.z = std::max(0.5 * d, 0.05 * p.rod.length);
     t.color.r = t.color.g = t.color.b = t.color.a = 1.0;
@@ -89,46 +90,46 @@ const std::vector<double>& tintColour(Tint t) {
   return t == Tint::STABLE ? kStable : t == Tint::LIMIT ? kLimit : kUnstable;
 }
 
-double previewGhostWidth(const NodeParameters& p) { return std::max(0.4 * p.rod.diameter, 0.003 * p.rod.length); }
+double previewGhostWidth(const core::NodeParameters& p) { return std::max(0.4 * p.rod.diameter, 0.003 * p.rod.length); }
 
-void addTintedTubes(const std::vector<TintedShape>& shapes, const NodeParameters& p, const std_msgs::Header& h,
+void addTintedTubes(const std::vector<TintedShape>& shapes, const core::NodeParameters& p, const std_msgs::Header& h,
                     const std::string& ns, visualization_msgs::MarkerArray* arr, double width) {
   // Thin tubes (0.4 of the diameter, 8 sides, translucent), or a line when thinner than a pixel.
   const double d = width > 0.0 ? width : 0.4 * p.rod.diameter;
-  const SceneOptions o = sceneOptions(p, p.rod.diameter);
+  const core::SceneOptions o = core::sceneOptions(p, p.rod.diameter);
   int id = 0;
   for (const TintedShape& g : shapes) {
     if (!g.shape) continue;
-    const std::size_t n = std::min<std::size_t>(pathSamples(*g.shape, o), 400);
-    std::vector<CenterlineSample> samples;
+    const std::size_t n = std::min<std::size_t>(core::pathSamples(*g.shape, o), 400);
+    std::vector<core::CenterlineSample> samples;
     g.shape->sample(std::max<std::size_t>(n, 2), &samples);
     visualization_msgs::Marker m;
     const std::vector<double>& rgba = tintColour(g.tint);
     if (p.lod_pixels > 0.0 && p.lod_pixels * 0.5 * d / p.rod.length < 1.0) {
       toLineMarker(samples, h, ns, id++, d, rgba, &m);
     } else {
-      std::vector<Vec3> vertices;
-      buildTube(samples, 0.5 * d, 8, &vertices, nullptr, true);
+      std::vector<core::Vec3> vertices;
+      core::buildTube(samples, 0.5 * d, 8, &vertices, nullptr, true);
       toTubeMarker(vertices, h, ns, id++, rgba, &m);
     }
     arr->markers.push_back(std::move(m));
   }
 }
 
-void addGhostMarkers(const std::vector<Ghost>& ghosts, const NodeParameters& p, const std_msgs::Header& h,
+void addGhostMarkers(const std::vector<core::Ghost>& ghosts, const core::NodeParameters& p, const std_msgs::Header& h,
                      visualization_msgs::MarkerArray* arr) {
   // Stable green, unstable red (README "Stability").
   std::vector<TintedShape> shapes;
   shapes.reserve(ghosts.size());
-  for (const Ghost& g : ghosts) shapes.push_back({g.shape, g.stable ? Tint::STABLE : Tint::UNSTABLE});
+  for (const core::Ghost& g : ghosts) shapes.push_back({g.shape, g.stable ? Tint::STABLE : Tint::UNSTABLE});
   addTintedTubes(shapes, p, h, "branches", arr);
 }
 
-void addTipPathMarkers(const std::vector<Vec3>& points, const std::vector<Tint>& tints, const std::vector<bool>& marked,
-                       double width, const std_msgs::Header& h, const std::string& ns,
+void addTipPathMarkers(const std::vector<core::Vec3>& points, const std::vector<Tint>& tints,
+                       const std::vector<bool>& marked, double width, const std_msgs::Header& h, const std::string& ns,
                        visualization_msgs::MarkerArray* arr) {
   if (points.empty()) return;
-  std::vector<CenterlineSample> samples(points.size());
+  std::vector<core::CenterlineSample> samples(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) samples[i].position = points[i];
   visualization_msgs::Marker line;
   toLineMarker(samples, h, ns, 0, width, {1.0, 1.0, 1.0, 1.0}, &line);
@@ -144,7 +145,7 @@ void addTipPathMarkers(const std::vector<Vec3>& points, const std::vector<Tint>&
   if (line.colors.size() != line.points.size()) line.colors.clear();
   arr->markers.push_back(std::move(line));
   visualization_msgs::Marker marks;
-  std::vector<CenterlineSample> at;
+  std::vector<core::CenterlineSample> at;
   for (std::size_t i = 0; i < points.size() && i < marked.size(); ++i)
     if (marked[i]) at.push_back(samples[i]);
   if (at.empty()) return;
@@ -164,7 +165,7 @@ std::string labelText(const RodConfiguration& c) {
     os << "not followed (" << why << "); ";
   }
   if (c.boundary != RodConfiguration::BOUNDARY_FREE) {
-    const Vec3 n = fromMsg(c.base_wrench.force), m = fromMsg(c.base_wrench.torque);
+    const core::Vec3 n = fromMsg(c.base_wrench.force), m = fromMsg(c.base_wrench.torque);
     os << (c.boundary == RodConfiguration::BOUNDARY_CLAMPED ? "clamped, dead tip load" : "held at both ends")
        << ": |n| = " << n.norm() << " N, |m(0)| = " << m.norm() << " N m, strain " << 100.0 * c.bending_strain
        << " %" << (c.tension ? ", tension" : "");

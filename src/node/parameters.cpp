@@ -43,7 +43,7 @@ struct Reader {
   const ros::NodeHandle& nh;
   bool ok = true;
   template <class T>
-  void operator()(const ParameterSpec& s, T& v) {
+  void operator()(const core::ParameterSpec& s, T& v) {
     ok = readParam(nh, s.name, &v) && ok;
   }
 };
@@ -62,7 +62,7 @@ template <bool kToConfig>
 struct ConfigCopy {
   std::conditional_t<kToConfig, HelixRodConfig*, const HelixRodConfig*> config;
   template <class T>
-  void operator()(const ParameterSpec& s, T& v) {
+  void operator()(const core::ParameterSpec& s, T& v) {
     if constexpr (!std::is_same_v<std::decay_t<T>, std::vector<double>>) {
       using Field = std::decay_t<T>;
       if (s.level == 0) return;
@@ -85,18 +85,18 @@ struct LiveRows {
   static const char* type(const std::string&) { return "str"; }
   static const char* type(const std::vector<double>&) { return "list"; }
   template <class T>
-  void operator()(const ParameterSpec& s, const T& v) {
+  void operator()(const core::ParameterSpec& s, const T& v) {
     if (s.level != 0) rows.push_back(std::string(s.name) + " " + type(v) + " " + std::to_string(s.level));
   }
 };
 
 }  // namespace
 
-bool readParameters(const ros::NodeHandle& nh, NodeParameters* p) {
+bool readParameters(const ros::NodeHandle& nh, core::NodeParameters* p) {
   Reader reader{nh};
-  forEachParameter(reader, *p);
+  core::forEachParameter(reader, *p);
   if (!reader.ok) return false;
-  const std::string why = validateParameters(*p);
+  const std::string why = core::validateParameters(*p);
   if (!why.empty()) {
     ROS_ERROR("helix_rod: %s", why.c_str());
     return false;
@@ -104,20 +104,20 @@ bool readParameters(const ros::NodeHandle& nh, NodeParameters* p) {
   return true;
 }
 
-void toConfig(const NodeParameters& p, HelixRodConfig* c) {
+void toConfig(const core::NodeParameters& p, HelixRodConfig* c) {
   ConfigCopy<true> copy{c};
-  forEachParameter(copy, p);
+  core::forEachParameter(copy, p);
 }
 
-void fromConfig(const HelixRodConfig& c, NodeParameters* p) {
+void fromConfig(const HelixRodConfig& c, core::NodeParameters* p) {
   ConfigCopy<false> copy{&c};
-  forEachParameter(copy, *p);
+  core::forEachParameter(copy, *p);
 }
 
 std::string compareWithConfig() {
   LiveRows table;
-  const NodeParameters defaults;
-  forEachParameter(table, defaults);
+  const core::NodeParameters defaults;
+  core::forEachParameter(table, defaults);
   std::vector<std::string> cfg;
   for (const auto& d : HelixRodConfig::__getParamDescriptions__())
     cfg.push_back(d->name + " " + d->type + " " + std::to_string(d->level));

@@ -23,7 +23,7 @@ std::mutex& planMutex() {
   return m;
 }
 
-Vec3 fromPointMsg(const geometry_msgs::Point& p) { return Vec3(p.x, p.y, p.z); }
+core::Vec3 fromPointMsg(const geometry_msgs::Point& p) { return core::Vec3(p.x, p.y, p.z); }
 
 }  // namespace
 
@@ -45,44 +45,45 @@ bool PlanService::fail(const std::string& failure, const std::string& why, PlanT
 }
 
 bool PlanService::start(const PlanTipPath::Request& req, Start* s, std::string* error) const {
-  RodFollower node = follower_();
-  RodFollower fresh(node.rodParameters(), node.options());
+  core::RodFollower node = follower_();
+  core::RodFollower fresh(node.rodParameters(), node.options());
   if (req.from_straight && req.has_start_wrench) {
     *error = "from_straight and has_start_wrench both set: one start at most";
     return false;
   }
   if (req.has_start_wrench) {
-    const ClampedSolution c =
-        chartSolution(fresh.rod(), fromMsg(req.start_base_wrench.force), fromMsg(req.start_base_wrench.torque));
+    const core::ClampedSolution c =
+        core::chartSolution(fresh.rod(), fromMsg(req.start_base_wrench.force), fromMsg(req.start_base_wrench.torque));
     if (!c.ok()) {
       *error = "start_base_wrench: " + c.message;
       return false;
     }
-    const Stability st = clampedStability(fresh.rod(), c.selected, StabilityBoundary::BOTH_CLAMPED).stability;
-    s->held = HeldStart::held(c.selected, st);
+    const core::Stability st =
+        core::clampedStability(fresh.rod(), c.selected, core::StabilityBoundary::BOTH_CLAMPED).stability;
+    s->held = core::HeldStart::held(c.selected, st);
     fresh.holdAt(c.selected, st);
     s->follower = std::move(fresh);
     s->what = "the equilibrium of the given base wrench";
   } else if (!req.from_straight && node.heldRod()) {
-    s->held = HeldStart::held(*node.heldRod(), node.stability());
+    s->held = core::HeldStart::held(*node.heldRod(), node.stability());
     s->follower = std::move(node);
     s->what = "the node's held equilibrium";
   } else {
     // No held equilibrium: the node's next tip pose would be solved from the straight rod, so that is the start.
-    s->held = HeldStart::straightRod();
+    s->held = core::HeldStart::straightRod();
     s->follower = std::move(fresh);
     s->what = req.from_straight ? "the straight rod" : "the straight rod (the node holds none)";
   }
   return true;
 }
 
-bool PlanService::options(const PlanTipPath::Request& req, PlanOptions* o, std::string* error) const {
+bool PlanService::options(const PlanTipPath::Request& req, core::PlanOptions* o, std::string* error) const {
   // min_margin 0: the planner's default (a plan's equilibria must be stable with room: > 0).
-  if (!limitsFromRequest(req.min_margin != 0.0 ? req.min_margin : HeldRodLimits().min_margin, req.max_strain,
+  if (!limitsFromRequest(req.min_margin != 0.0 ? req.min_margin : core::HeldRodLimits().min_margin, req.max_strain,
                          req.allow_self_contact, &o->limits, error))
     return false;
   if (!(o->limits.min_margin > 0.0)) {
-    *error = "min_margin must be > 0 (0: the default " + num(HeldRodLimits().min_margin) + ")";
+    *error = "min_margin must be > 0 (0: the default " + core::num(core::HeldRodLimits().min_margin) + ")";
     return false;
   }
   if (req.use_box) {
@@ -96,7 +97,7 @@ bool PlanService::options(const PlanTipPath::Request& req, PlanOptions* o, std::
     }
   }
   if (!std::isfinite(req.timeout) || req.timeout < 0.0) {
-    *error = "timeout must be finite and >= 0 (0: " + num(kDefaultTimeout) + " s)";
+    *error = "timeout must be finite and >= 0 (0: " + core::num(kDefaultTimeout) + " s)";
     return false;
   }
   o->timeout = req.timeout > 0.0 ? req.timeout : kDefaultTimeout;
@@ -105,46 +106,46 @@ bool PlanService::options(const PlanTipPath::Request& req, PlanOptions* o, std::
 }
 
 bool PlanService::call(PlanTipPath::Request& req, PlanTipPath::Response& res) {
-  const NodeParameters p = params_.get();
-  Load goal;
+  const core::NodeParameters p = params_.get();
+  core::Load goal;
   std::string why;
   if (!frames_.toLoad(req.goal, &goal, &why)) return fail("INVALID_INPUT", "goal: " + why, res);
-  PlanOptions opt;
+  core::PlanOptions opt;
   if (!options(req, &opt, &why)) return fail("INVALID_INPUT", why, res);
   Start s;
   if (!start(req, &s, &why)) return fail("INVALID_INPUT", why, res);
   // The plan is checked against what this node does: its follower's preview from the start.
-  const RodFollower at_start = s.follower;
-  const HeldRodLimits limits = opt.limits;
-  opt.preview = [&at_start, &limits](const HeldStart& from, const std::vector<Pose>& tips) {
-    RodFollower f = at_start;
+  const core::RodFollower at_start = s.follower;
+  const core::HeldRodLimits limits = opt.limits;
+  opt.preview = [&at_start, &limits](const core::HeldStart& from, const std::vector<core::Pose>& tips) {
+    core::RodFollower f = at_start;
     if (!from.straight) f.holdAt(from.equilibrium, from.stability);
-    return previewTipPath(f, tips, limits);
+    return core::previewTipPath(f, tips, limits);
   };
-  PlanResult r;
+  core::PlanResult r;
   {
     std::lock_guard<std::mutex> lock(planMutex());
-    r = planTipPath(at_start.rodParameters(), s.held, goal.tip, opt);
+    r = core::planTipPath(at_start.rodParameters(), s.held, goal.tip, opt);
   }
   std_msgs::Header h;
   h.stamp = ros::Time::now();
   h.frame_id = p.base_frame;
   fill(r, p, h, res);
-  if (!r.ok) return fail(toString(r.failure), r.reason + " (from " + s.what + ")", res);
+  if (!r.ok) return fail(core::toString(r.failure), r.reason + " (from " + s.what + ")", res);
   res.success = true;
-  res.failure = toString(PlanFailure::NONE);
+  res.failure = core::toString(core::PlanFailure::NONE);
   res.message = r.reason + "; from " + s.what + ": " + std::to_string(r.tip_path.size()) + " gripper poses, goal " +
                 std::to_string(r.goal_index) + " of " + std::to_string(r.goals.size()) + ", previewed safe, " +
-                num(r.total_time) + " s";
+                core::num(r.total_time) + " s";
   publishPlan(r, p, res);
   return true;
 }
 
-void PlanService::fill(const PlanResult& r, const NodeParameters& p, const std_msgs::Header& h,
+void PlanService::fill(const core::PlanResult& r, const core::NodeParameters& p, const std_msgs::Header& h,
                        PlanTipPath::Response& res) const {
   const double d = p.rod.diameter;
-  const SceneOptions sampling = sceneOptions(p, d);
-  const GravityEstimate g = gravityEstimate(p.rod, p.density);
+  const core::SceneOptions sampling = core::sceneOptions(p, d);
+  const core::GravityEstimate g = core::gravityEstimate(p.rod, p.density);
   res.path.header = h;
   for (std::size_t i = 0; i < r.tip_path.size(); ++i) {
     geometry_msgs::PoseStamped ps;
@@ -153,7 +154,7 @@ void PlanService::fill(const PlanResult& r, const NodeParameters& p, const std_m
     res.path.poses.push_back(ps);
     res.configurations.push_back(toConfigurationMsg(heldReport(r.equilibria[i], r.verdicts[i], d, sampling, g), h));
   }
-  for (const GoalCandidate& gc : r.goals)
+  for (const core::GoalCandidate& gc : r.goals)
     res.goal_configurations.push_back(
         toConfigurationMsg(heldReport(gc.check.equilibrium, gc.check.verdict, d, sampling, g), h));
   res.goal_index = r.goal_index;
@@ -162,13 +163,14 @@ void PlanService::fill(const PlanResult& r, const NodeParameters& p, const std_m
   res.total_time = r.total_time;
 }
 
-void PlanService::publishPlan(const PlanResult& r, const NodeParameters& p, const PlanTipPath::Response& res) const {
+void PlanService::publishPlan(const core::PlanResult& r, const core::NodeParameters& p,
+                              const PlanTipPath::Response& res) const {
   path_pub_.publish(res.path);
   const std::size_t n = r.equilibria.size();
   std::vector<TintedShape> rods;
   for (std::size_t k = 0; k < kGhosts && k < n; ++k) {
     const std::size_t i = n <= kGhosts ? k : (k * (n - 1)) / (kGhosts - 1);
-    rods.push_back({clampedShape(r.equilibria[i].rod, r.equilibria[i].max_curvature), Tint::STABLE});
+    rods.push_back({core::clampedShape(r.equilibria[i].rod, r.equilibria[i].max_curvature), Tint::STABLE});
   }
   visualization_msgs::MarkerArray arr;
   visualization_msgs::Marker clear;
@@ -176,8 +178,8 @@ void PlanService::publishPlan(const PlanResult& r, const NodeParameters& p, cons
   clear.action = 3;  // visualization_msgs::Marker::DELETEALL: the previous plan goes
   arr.markers.push_back(clear);
   addTintedTubes(rods, p, res.path.header, "planned_rods", &arr, previewGhostWidth(p));
-  std::vector<Vec3> points;
-  for (const Pose& t : r.tip_path) points.push_back(t.position);
+  std::vector<core::Vec3> points;
+  for (const core::Pose& t : r.tip_path) points.push_back(t.position);
   addTipPathMarkers(points, std::vector<Tint>(points.size(), Tint::STABLE), {},
                     std::max(0.5 * p.rod.diameter, 0.004 * p.rod.length), res.path.header, "planned_path", &arr);
   rods_pub_.publish(arr);

@@ -5,7 +5,7 @@
 
 namespace helix_rod {
 
-RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
+RodNode::RodNode(ros::NodeHandle pnh, const core::NodeParameters& params)
     : pnh_(pnh),
       name_(pnh.getNamespace()),
       params_(params),
@@ -14,10 +14,10 @@ RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
       tf_(pnh_, params),
       display_(pnh_, name_, params),
       service_(pnh_, name_, params_, frames_),
-      follower_(params.rod, followerOptions(params)),
+      follower_(params.rod, core::followerOptions(params)),
       preview_(pnh_, name_, params_, frames_, [this] { return followerCopy(); }),
       plan_(pnh_, name_, params_, frames_, [this] { return followerCopy(); }),
-      grip_(pnh_, frames_, params, [this](const Pose& tip, const ros::Time& stamp,
+      grip_(pnh_, frames_, params, [this](const core::Pose& tip, const ros::Time& stamp,
                                           const std::string& frame) { applyGripPose(tip, stamp, frame); },
             [this](const std::string& why) { reject(why); }) {
   config_pub_ = pnh_.advertise<RodConfiguration>("configuration", 1, true);
@@ -27,20 +27,19 @@ RodNode::RodNode(ros::NodeHandle pnh, const NodeParameters& params)
   }
   wrench_sub_ = subscribeInput<geometry_msgs::WrenchStamped>("wrench");
   axial_sub_ = subscribeInput<AxialLoad>("axial_load");
-  constants_sub_ = subscribeConstants(pnh_, "constants", 1, ros::TransportHints().tcpNoDelay(),
-                                      [this](const ConstantsInput& c) { onInput(c); });
+  constants_sub_ = subscribeInput<EllipticConstants>("constants");
   tip_pose_sub_ = subscribeInput<geometry_msgs::PoseStamped>("tip_pose");
-  const Rod& rod = follower_.rod();
+  const core::Rod& rod = follower_.rod();
   ROS_INFO("%s: E = %g Pa, nu = %g, d = %g m, L = %g m (A = %g N m^2, C = %g N m^2); frames %s -> %s, %s; "
            "boundary %s",
            name_.c_str(), params.rod.youngs_modulus, params.rod.poisson_ratio, params.rod.diameter, params.rod.length,
            rod.stiffness.A, rod.stiffness.C, params.base_frame.c_str(), params.tip_frame.c_str(),
            params.axis_frame.c_str(), params.boundary.c_str());
   if (!params.initial_force.empty()) {
-    const Vec3 f(params.initial_force[0], params.initial_force[1], params.initial_force[2]);
-    const Vec3 m(params.initial_torque[0], params.initial_torque[1], params.initial_torque[2]);
+    const core::Vec3 f(params.initial_force[0], params.initial_force[1], params.initial_force[2]);
+    const core::Vec3 m(params.initial_torque[0], params.initial_torque[1], params.initial_torque[2]);
     std::string err;
-    if (!applyLoad(Load::wrench(f, m), ros::Time::now(), &err)) reject("initial load: " + err);
+    if (!applyLoad(core::Load::wrench(f, m), ros::Time::now(), &err)) reject("initial load: " + err);
   }
   // Live parameters: the server starts from the parameters in force (validated above), then calls
   // reconfigureCallback once with them (a no-op).
@@ -80,15 +79,15 @@ ros::Subscriber RodNode::subscribeInput(const std::string& topic) {
 template <class Message>
 void RodNode::onInput(const Message& msg) {
   const Clock::time_point t0 = Clock::now();
-  Load load;
+  core::Load load;
   std::string err;
   if (!frames_.toLoad(msg, &load, &err) || !applyLoad(load, msg.header.stamp, &err, t0)) reject(err);
 }
 
-bool RodNode::applyLoad(const Load& load, const ros::Time& stamp, std::string* error, Clock::time_point t0) {
+bool RodNode::applyLoad(const core::Load& load, const ros::Time& stamp, std::string* error, Clock::time_point t0) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    FollowOutcome o = follower_.follow(load);
+    core::FollowOutcome o = follower_.follow(load);
     if (!o.ok) {
       *error = o.error;
       return false;
@@ -101,18 +100,18 @@ bool RodNode::applyLoad(const Load& load, const ros::Time& stamp, std::string* e
   return true;
 }
 
-void RodNode::applyGripPose(const Pose& tip, const ros::Time& stamp, const std::string& frame) {
+void RodNode::applyGripPose(const core::Pose& tip, const ros::Time& stamp, const std::string& frame) {
   const Clock::time_point t0 = Clock::now();
   std::string why;
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    FollowOutcome o = follower_.follow(Load::tipPose(tip));
+    core::FollowOutcome o = follower_.follow(core::Load::tipPose(tip));
     if (o.ok) {
       logWarning(o);
       if (!o.unchanged) publish(std::move(o), stamp, t0);
     } else {
       const char* what = o.taut ? "the gripper has pulled the rod taut"
-                         : o.error_status == Status::NO_EQUILIBRIUM
+                         : o.error_status == core::Status::NO_EQUILIBRIUM
                              ? "the rod cannot follow the gripper (a fold with nothing stable to snap to)"
                              : "the rod cannot follow the gripper";
       why = std::string(what) + ": grip_frame '" + frame + "': " + o.error + "; the rod stays at its last equilibrium";
@@ -124,12 +123,12 @@ void RodNode::applyGripPose(const Pose& tip, const ros::Time& stamp, const std::
   display_.request();
 }
 
-RodFollower RodNode::followerCopy() {
+core::RodFollower RodNode::followerCopy() {
   std::lock_guard<std::mutex> lock(mutex_);
   return follower_;
 }
 
-void RodNode::publishRefusal(const FollowOutcome& o, const std::string& why, const ros::Time& stamp) {
+void RodNode::publishRefusal(const core::FollowOutcome& o, const std::string& why, const ros::Time& stamp) {
   if (!last_config_) return;  // nothing shown yet: the warning says it all
   const RodConfiguration::Ptr cfg = boost::make_shared<RodConfiguration>(*last_config_);
   cfg->header.stamp = stamp.isZero() ? ros::Time::now() : stamp;
@@ -141,8 +140,8 @@ void RodNode::publishRefusal(const FollowOutcome& o, const std::string& why, con
   display_.relabel(cfg);
 }
 
-void RodNode::updateGravity(const NodeParameters& p) {
-  const GravityEstimate g = gravityEstimate(p.rod, p.density);
+void RodNode::updateGravity(const core::NodeParameters& p) {
+  const core::GravityEstimate g = core::gravityEstimate(p.rod, p.density);
   if (g.gravity_number != gravity_.gravity_number || g.given != gravity_.given) gravity_warned_ = false;
   gravity_ = g;
   if (g.beyond_bound && !gravity_warned_) {
@@ -151,17 +150,17 @@ void RodNode::updateGravity(const NodeParameters& p) {
   }
 }
 
-void RodNode::publish(FollowOutcome&& o, const ros::Time& stamp, Clock::time_point t0) {
+void RodNode::publish(core::FollowOutcome&& o, const ros::Time& stamp, Clock::time_point t0) {
   std_msgs::Header header;
   header.stamp = stamp.isZero() ? ros::Time::now() : stamp;
   header.frame_id = frames_.baseFrame();
   have_outcome_ = true;
-  applyGravity(gravity_, &o.report);
+  core::applyGravity(gravity_, &o.report);
   // Published as a shared pointer: an in-process subscriber (nodelet) gets it without a copy, and the display
   // keeps it for the label.
   const RodConfiguration::Ptr cfg =
       boost::make_shared<RodConfiguration>(toConfigurationMsg(std::move(o.report), header));
-  cfg->pipeline_time = secondsSince(t0);
+  cfg->pipeline_time = core::secondsSince(t0);
   config_pub_.publish(cfg);
   last_config_ = cfg;
   tf_.update(o.tip, o.axis, header.stamp);
@@ -169,7 +168,7 @@ void RodNode::publish(FollowOutcome&& o, const ros::Time& stamp, Clock::time_poi
   diagnostics_.ok("solved");
 }
 
-void RodNode::logWarning(const FollowOutcome& o) const {
+void RodNode::logWarning(const core::FollowOutcome& o) const {
   if (o.warning.empty()) return;
   if (o.warning_throttled)
     ROS_WARN_THROTTLE(1.0, "%s: %s", name_.c_str(), o.warning.c_str());
@@ -185,7 +184,7 @@ void RodNode::reject(const std::string& what) {
 // --- live parameters (dynamic_reconfigure) ---------------------------------------------------------------
 
 void RodNode::reconfigureCallback(HelixRodConfig& config, uint32_t) {
-  NodeParameters next = parameters();
+  core::NodeParameters next = parameters();
   fromConfig(config, &next);
   std::string why;
   if (applyParameters(next, &why)) return;
@@ -195,22 +194,22 @@ void RodNode::reconfigureCallback(HelixRodConfig& config, uint32_t) {
   toConfig(parameters(), &config);
 }
 
-bool RodNode::applyParameters(const NodeParameters& next, std::string* why) {
-  *why = validateParameters(next);
+bool RodNode::applyParameters(const core::NodeParameters& next, std::string* why) {
+  *why = core::validateParameters(next);
   if (!why->empty()) return false;
   bool resolved = false, redraw = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const Clock::time_point t0 = Clock::now();
     const ros::Time stamp = ros::Time::now();  // a re-solved load is a new state: tf drops a repeated stamp
-    const std::uint32_t changed = changedLevels(params_.get(), next);
+    const std::uint32_t changed = core::changedLevels(params_.get(), next);
     // The follower first: if the current load has no equilibrium on the new settings, nothing changes.
-    FollowOutcome o;
-    if (changed & (kLevelRod | kLevelFollower)) {
-      o = follower_.reconfigure(next.rod, followerOptions(next), &resolved);
+    core::FollowOutcome o;
+    if (changed & (core::kLevelRod | core::kLevelFollower)) {
+      o = follower_.reconfigure(next.rod, core::followerOptions(next), &resolved);
       if (!o.ok) {
         *why = std::string("the current load has no configuration ") +
-               ((changed & kLevelRod) ? "on the new rod: " : "with ~boundary " + next.boundary + ": ") + o.error;
+               ((changed & core::kLevelRod) ? "on the new rod: " : "with ~boundary " + next.boundary + ": ") + o.error;
         return false;
       }
     }
@@ -218,12 +217,12 @@ bool RodNode::applyParameters(const NodeParameters& next, std::string* why) {
     updateGravity(next);
     frames_.setTimeout(next.tf_timeout);
     tf_.configure(next);
-    redraw = resolved || (changed & kLevelRedraw);
+    redraw = resolved || (changed & core::kLevelRedraw);
     display_.configure(next, redraw);
     if (resolved) {
       logWarning(o);
       publish(std::move(o), stamp, t0);
-    } else if (have_outcome_ && (changed & kLevelTf)) {
+    } else if (have_outcome_ && (changed & core::kLevelTf)) {
       tf_.refresh(ros::Time::now());  // renamed frames, or publish_tf switched on
     }
   }

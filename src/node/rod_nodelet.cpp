@@ -15,7 +15,7 @@ namespace helix_rod {
 class RodNodelet : public nodelet::Nodelet {
  private:
   void onInit() override {
-    NodeParameters params;
+    core::NodeParameters params;
     if (!readParameters(getPrivateNodeHandle(), &params)) {
       NODELET_FATAL("invalid parameters: the nodelet is not started");
       throw std::runtime_error("helix_rod/RodNodelet " + getName() + ": invalid parameters");

@@ -18,13 +18,13 @@ SolveService::SolveService(ros::NodeHandle& nh, const std::string& name, const P
 bool SolveService::fail(const std::string& why, const std_msgs::Header& header, SolveRod::Response& res) const {
   res.success = false;
   res.message = why;
-  res.configuration = errorConfiguration(Status::INVALID_INPUT, why, header);
+  res.configuration = errorConfiguration(core::Status::INVALID_INPUT, why, header);
   ROS_WARN_THROTTLE(1.0, "%s: ~solve rejected: %s", name_.c_str(), why.c_str());
   return true;  // the service call itself succeeds; success=false carries the error
 }
 
-RodConfiguration SolveService::configuration(RodReport r, const Context& c) const {
-  applyGravity(c.gravity, &r);
+RodConfiguration SolveService::configuration(core::RodReport r, const Context& c) const {
+  core::applyGravity(c.gravity, &r);
   return toConfigurationMsg(std::move(r), c.header);
 }
 
@@ -40,17 +40,17 @@ bool SolveService::call(SolveRod::Request& req, SolveRod::Response& res) {
   if (req.rod.poisson_ratio != 0.0) rp.poisson_ratio = req.rod.poisson_ratio;
   if (req.rod.diameter != 0.0) rp.diameter = req.rod.diameter;
   if (req.rod.length != 0.0) rp.length = req.rod.length;
-  const std::string rod_error = validate(rp);
+  const std::string rod_error = core::validate(rp);
   if (!rod_error.empty()) return fail("rod: " + rod_error, c.header, res);
   if (req.samples == 1 || req.samples > 100000)
     return fail("invalid samples = " + std::to_string(req.samples) +
                     ": valid range is 0 (node default) or [2, 100000]",
                 c.header, res);
-  c.rod = Rod::fromParameters(rp);
-  c.gravity = gravityEstimate(rp, c.params.density);
+  c.rod = core::Rod::fromParameters(rp);
+  c.gravity = core::gravityEstimate(rp, c.params.density);
   c.rules.compute_stability = c.params.compute_stability;
   c.rules.prefer_stable = c.params.prefer_stable;
-  c.rules.sampling = sceneOptions(c.params, rp.diameter);
+  c.rules.sampling = core::sceneOptions(c.params, rp.diameter);
   const std::string method = req.method.empty() ? "direct" : req.method;
   if (method != "direct" && method != "steepest_descent")
     return fail("unknown method '" + req.method + "': valid methods are \"\" or \"direct\" (closed form) and "
@@ -76,21 +76,21 @@ bool SolveService::call(SolveRod::Request& req, SolveRod::Response& res) {
 bool SolveService::helix(const SolveRod::Request& req, const std::string& method, const Context& c,
                          SolveRod::Response& res) {
   const bool descent = method == "steepest_descent";
-  Solution sol;
-  SteepestDescentResult sd;
+  core::Solution sol;
+  core::SteepestDescentResult sd;
   int iterations = 0;
   if (req.mode == SolveRod::Request::WRENCH) {
-    Load load;
+    core::Load load;
     std::string err;
     if (!frames_.toLoad(req.wrench, &load, &err)) return fail(err, c.header, res);
     if (descent)
-      sd = steepestDescentWrench(c.rod, load.force, load.torque);
+      sd = core::steepestDescentWrench(c.rod, load.force, load.torque);
     else
-      sol = solveWrench(c.rod, load.force, load.torque);
+      sol = core::solveWrench(c.rod, load.force, load.torque);
   } else if (descent) {
-    sd = steepestDescentAxial(c.rod, req.axial_force, req.axial_moment, req.twist_moment);
+    sd = core::steepestDescentAxial(c.rod, req.axial_force, req.axial_moment, req.twist_moment);
   } else {
-    sol = solveAxial(c.rod, req.axial_force, req.axial_moment, req.twist_moment);
+    sol = core::solveAxial(c.rod, req.axial_force, req.axial_moment, req.twist_moment);
   }
   if (descent) {
     if (!sd.converged)
@@ -100,32 +100,33 @@ bool SolveService::helix(const SolveRod::Request& req, const std::string& method
     sol = sd.solution();
     iterations = sd.iterations;
   }
-  if (!sol.ok()) return fail(std::string(toString(sol.status)) + ": " + sol.message, c.header, res);
-  const HelixAnswer answer = answerHelix(c.rod, sol, c.rod_parameters.diameter, method, iterations, c.rules);
-  for (const RodReport& r : answer.branches) res.branches.push_back(configuration(r, c));
-  const HelixShape shape(sol.branches[answer.selected]);
-  std::vector<CenterlineSample> samples;
-  shape.sample(req.samples != 0 ? req.samples : pathSamples(shape, c.rules.sampling), &samples);
+  if (!sol.ok()) return fail(std::string(core::toString(sol.status)) + ": " + sol.message, c.header, res);
+  const core::HelixAnswer answer =
+      core::answerHelix(c.rod, sol, c.rod_parameters.diameter, method, iterations, c.rules);
+  for (const core::RodReport& r : answer.branches) res.branches.push_back(configuration(r, c));
+  const core::HelixShape shape(sol.branches[answer.selected]);
+  std::vector<core::CenterlineSample> samples;
+  shape.sample(req.samples != 0 ? req.samples : core::pathSamples(shape, c.rules.sampling), &samples);
   toPathMsg(samples, c.header, &res.centerline);
   res.configuration = res.branches[answer.selected];
-  res.configuration.pipeline_time = secondsSince(c.t0);
+  res.configuration.pipeline_time = core::secondsSince(c.t0);
   res.success = true;
   res.message = sol.message.empty() ? "ok" : sol.message;
   return true;
 }
 
 bool SolveService::constants(const SolveRod::Request& req, const Context& c, SolveRod::Response& res) {
-  const ConstantsAnswer a = answerConstants(c.rod, c.rod_parameters.diameter,
-                                            core::EllipticConstants{req.a, req.l, req.m, req.p}, req.samples, c.rules);
+  const core::ConstantsAnswer a = core::answerConstants(
+      c.rod, c.rod_parameters.diameter, core::EllipticConstants{req.a, req.l, req.m, req.p}, req.samples, c.rules);
   res.message = a.message;
   if (!a.ok) return false;
   res.configuration = configuration(a.report, c);
-  res.configuration.pipeline_time = secondsSince(c.t0);
+  res.configuration.pipeline_time = core::secondsSince(c.t0);
   res.branches.assign(1, res.configuration);
-  const EllipticConfiguration& cf = a.configuration;
-  std::vector<CenterlineSample> samples(cf.s.size());
+  const core::EllipticConfiguration& cf = a.configuration;
+  std::vector<core::CenterlineSample> samples(cf.s.size());
   for (std::size_t i = 0; i < samples.size(); ++i)
-    samples[i] = CenterlineSample{cf.s[i], cf.position[i], cf.orientation[i]};
+    samples[i] = core::CenterlineSample{cf.s[i], cf.position[i], cf.orientation[i]};
   toPathMsg(samples, c.header, &res.centerline);
   res.success = true;
   return true;
@@ -133,49 +134,50 @@ bool SolveService::constants(const SolveRod::Request& req, const Context& c, Sol
 
 bool SolveService::clamped(const SolveRod::Request& req, const Context& c, SolveRod::Response& res) {
   using Req = SolveRod::Request;
-  ClampedSolution sol;
-  ClampedTarget target;
-  Boundary boundary = Boundary::CLAMPED;
+  core::ClampedSolution sol;
+  core::ClampedTarget target;
+  core::Boundary boundary = core::Boundary::CLAMPED;
   std::string err;
   auto invalid = [&res](const std::string& why) {
     res.message = why;
     return false;
   };
   if (req.mode == Req::CLAMPED_WRENCH) {
-    Load load;
+    core::Load load;
     if (!frames_.toLoad(req.wrench, &load, &err)) return invalid(err);
-    target = ClampedTarget{false, load.force, load.torque, Pose{}};
-    sol = solveClampedWrench(c.rod, load.force, load.torque);
+    target = core::ClampedTarget{false, load.force, load.torque, core::Pose{}};
+    sol = core::solveClampedWrench(c.rod, load.force, load.torque);
   } else if (req.mode == Req::CLAMPED_POSE) {
     if (!FrameResolver::checkedPose(req.tip_pose, &target.tip, &err)) return invalid(err);
     target.held_tip = true;
-    boundary = Boundary::BOTH_CLAMPED;
-    sol = solveClampedPose(c.rod, target.tip);
+    boundary = core::Boundary::BOTH_CLAMPED;
+    sol = core::solveClampedPose(c.rod, target.tip);
   } else {  // BASE_WRENCH: the chart, only labelled
     if (req.boundary != Req::BOUNDARY_CLAMPED && req.boundary != Req::BOUNDARY_BOTH_CLAMPED)
       return invalid("invalid boundary = " + std::to_string(req.boundary) +
                      " for BASE_WRENCH: 1 (BOUNDARY_CLAMPED: the tip load is dead) or 2 (BOUNDARY_BOTH_CLAMPED: the "
                      "tip is held)");
-    boundary = static_cast<Boundary>(req.boundary);
-    sol = chartSolution(c.rod, fromMsg(req.base_wrench.force), fromMsg(req.base_wrench.torque));
+    boundary = static_cast<core::Boundary>(req.boundary);
+    sol = core::chartSolution(c.rod, fromMsg(req.base_wrench.force), fromMsg(req.base_wrench.torque));
   }
-  if (sol.status == Status::INVALID_INPUT) return invalid(sol.message);
-  const ClampedTarget* settle = req.mode == Req::BASE_WRENCH ? nullptr : &target;
-  ClampedAnswer a = answerClamped(c.rod, c.rod_parameters.diameter, std::move(sol), boundary, settle, c.rules);
-  for (const RodReport& r : a.branches) res.branches.push_back(configuration(r, c));
+  if (sol.status == core::Status::INVALID_INPUT) return invalid(sol.message);
+  const core::ClampedTarget* settle = req.mode == Req::BASE_WRENCH ? nullptr : &target;
+  core::ClampedAnswer a =
+      core::answerClamped(c.rod, c.rod_parameters.diameter, std::move(sol), boundary, settle, c.rules);
+  for (const core::RodReport& r : a.branches) res.branches.push_back(configuration(r, c));
   res.message = a.message;
   if (!a.ok) {
     res.success = false;
-    res.configuration = errorConfiguration(Status::NO_EQUILIBRIUM, res.message, c.header);
+    res.configuration = errorConfiguration(core::Status::NO_EQUILIBRIUM, res.message, c.header);
     res.configuration.boundary = static_cast<uint8_t>(boundary);
-    res.configuration.pipeline_time = secondsSince(c.t0);
+    res.configuration.pipeline_time = core::secondsSince(c.t0);
     ROS_WARN_THROTTLE(1.0, "%s: ~solve: %s", name_.c_str(), res.message.c_str());
     return true;
   }
-  if (req.samples != 0 && req.samples != a.samples.size()) sampleClamped(a.selected.rod, req.samples, &a.samples);
+  if (req.samples != 0 && req.samples != a.samples.size()) core::sampleClamped(a.selected.rod, req.samples, &a.samples);
   toPathMsg(a.samples, c.header, &res.centerline);
   res.configuration = res.branches.front();
-  res.configuration.pipeline_time = secondsSince(c.t0);
+  res.configuration.pipeline_time = core::secondsSince(c.t0);
   res.success = true;
   return true;
 }

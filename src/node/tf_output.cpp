@@ -6,7 +6,7 @@
 
 namespace helix_rod {
 
-TfOutput::TfOutput(ros::NodeHandle& nh, const NodeParameters& p) {
+TfOutput::TfOutput(ros::NodeHandle& nh, const core::NodeParameters& p) {
   // One-shot, armed by flush() for a held-back update.
   flush_timer_ = nh.createWallTimer(ros::WallDuration(1.0 / kMaxRate), &TfOutput::flushTimer, this, true, false);
   periodic_timer_ = nh.createWallTimer(ros::WallDuration(1.0), &TfOutput::periodicTimer, this, false, false);
@@ -21,7 +21,7 @@ void TfOutput::stop() {
   periodic_timer_.stop();
 }
 
-void TfOutput::configure(const NodeParameters& p) {
+void TfOutput::configure(const core::NodeParameters& p) {
   bool run = false, set_period = false;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -47,7 +47,7 @@ void TfOutput::configure(const NodeParameters& p) {
   periodic_timer_.start();
 }
 
-void TfOutput::update(const Pose& tip, const Pose& axis, const ros::Time& stamp) {
+void TfOutput::update(const core::Pose& tip, const core::Pose& axis, const ros::Time& stamp) {
   std::lock_guard<std::mutex> lock(mutex_);
   tip_ = tip;
   axis_ = axis;

@@ -14,7 +14,7 @@
 #include "helix_rod/reference/cosserat.h"
 #include "helix_rod/reference/shooting.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace testing {
 
 /// Angle of the rotation between two frames (quaternions), stable for tiny angles [rad].
@@ -114,4 +114,4 @@ inline std::vector<NamedRod> decadeRods() {
 }
 
 }  // namespace testing
-}  // namespace helix_rod
+}  // namespace helix_rod::core

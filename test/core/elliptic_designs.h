@@ -10,7 +10,7 @@
 #include "helix_rod/reference/cosserat.h"
 #include "helix_rod/equilibria/elliptic.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace testing {
 
 inline Stiffness paperStiffness() { return stiffness(core::RodParameters{}); }
@@ -79,4 +79,4 @@ inline CosseratState tipOf(const EllipticConfiguration& cf) {
 }
 
 }  // namespace testing
-}  // namespace helix_rod
+}  // namespace helix_rod::core

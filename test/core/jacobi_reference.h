@@ -15,7 +15,7 @@
 
 #include "helix_rod/equilibria/clamped.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace testing {
 
 struct JacobiOde {
@@ -75,4 +75,4 @@ inline Eigen::Matrix<double, 6, 6> integratedJacobian(const ClampedRod& c, doubl
 }
 
 }  // namespace testing
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -18,7 +18,7 @@
 #include "helix_rod/reference/discrete_rod.h"
 #include "helix_rod/reference/shooting.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace manipulation_testing {
 
 /// The rod: steel, E = 200 GPa, nu = 0.3, d = 2 mm, L = 0.5 m.
@@ -113,4 +113,4 @@ inline FineBranch fineContinuation(const Rod& rod, const Vec3& n0, const Vec3& m
 }
 
 }  // namespace manipulation_testing
-}  // namespace helix_rod
+}  // namespace helix_rod::core

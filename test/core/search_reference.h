@@ -18,7 +18,7 @@
 #include "helix_rod/reference/multistart.h"
 #include "helix_rod/stability/clamped_stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace search_reference {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -232,4 +232,4 @@ inline Coverage compare(const Rod& rod, const Target& t, int starts, bool hessia
 }
 
 }  // namespace search_reference
-}  // namespace helix_rod
+}  // namespace helix_rod::core

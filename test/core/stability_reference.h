@@ -19,7 +19,7 @@
 
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability {
 
 using LD = long double;
@@ -411,4 +411,4 @@ inline Comparison compareAxial(const Rod& rod, double F, double Mpar, double M3,
 }
 
 }  // namespace stability
-}  // namespace helix_rod
+}  // namespace helix_rod::core

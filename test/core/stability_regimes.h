@@ -24,7 +24,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "stability_reference.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability {
 
 constexpr double kPiD = 3.14159265358979323846;
@@ -585,4 +585,4 @@ inline std::vector<RegimeRun> allRegimes() {
 }
 
 }  // namespace stability
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -4,7 +4,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/reference/cosserat.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_test {
 
 /// The paper's rod (Table 1) with length @p L.
@@ -27,4 +27,4 @@ inline CosseratState straight(double F, double M3) {
 }
 
 }  // namespace stability_test
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -13,8 +13,8 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/helix.h"
 
-using namespace helix_rod;
-using namespace helix_rod::testing;
+using namespace helix_rod::core;
+using namespace helix_rod::core::testing;
 
 namespace {
 

@@ -18,8 +18,8 @@
 #include "helix_rod/equilibria/helix.h"
 #include "jacobi_reference.h"
 
-using namespace helix_rod;
-using namespace helix_rod::testing;
+using namespace helix_rod::core;
+using namespace helix_rod::core::testing;
 
 namespace {
 

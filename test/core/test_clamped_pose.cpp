@@ -10,8 +10,8 @@
 #include "clamped_testing.h"
 #include "helix_rod/equilibria/clamped.h"
 
-using namespace helix_rod;
-using namespace helix_rod::testing;
+using namespace helix_rod::core;
+using namespace helix_rod::core::testing;
 
 namespace {
 

@@ -15,7 +15,7 @@
 #include "helix_rod/geometry/kd_tree.h"
 #include "search_reference.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 using search_reference::steelRod;
@@ -277,4 +277,4 @@ TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -10,8 +10,8 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/reference/shooting.h"
 
-using namespace helix_rod;
-using namespace helix_rod::testing;
+using namespace helix_rod::core;
+using namespace helix_rod::core::testing;
 
 TEST(ClampedShooting, AgreesWithTheClosedFormOnLoads) {
   const Rod rod = makeRod(3.89e9, 0.25, 5e-3, 0.04);

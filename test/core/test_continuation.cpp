@@ -11,7 +11,7 @@
 #include "helix_rod/equilibria/continuation.h"
 #include "helix_rod/equilibria/helix.h"
 
-using namespace helix_rod;
+using namespace helix_rod::core;
 
 namespace {
 

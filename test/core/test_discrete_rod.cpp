@@ -9,7 +9,7 @@
 #include "helix_rod/reference/discrete_rod.h"
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -184,4 +184,4 @@ TEST(DiscreteRod, TipFrameTangentAndTwist) {
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -16,8 +16,9 @@
 #include "helix_rod/geometry/drawable.h"
 #include "helix_rod/geometry/scene.h"
 
-using namespace helix_rod;
-namespace ht = helix_rod::testing;
+using namespace helix_rod::core;
+namespace core = helix_rod::core;  // core::RodParameters, as the node writes it
+namespace ht = helix_rod::core::testing;
 
 namespace {
 

@@ -19,8 +19,8 @@
 #include "helix_rod/equilibria/helix.h"
 #include "elliptic_designs.h"
 
-using namespace helix_rod;
-using namespace helix_rod::testing;
+using namespace helix_rod::core;
+using namespace helix_rod::core::testing;
 
 namespace {
 

@@ -12,7 +12,7 @@
 #include "helix_rod/stability/stability.h"
 #include "stability_test_util.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -428,4 +428,4 @@ TEST(EquilibriumStability, BadInputGivesUnknownWithAReason) {
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

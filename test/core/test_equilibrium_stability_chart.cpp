@@ -13,7 +13,7 @@
 #include "clamped_testing.h"
 #include "helix_rod/stability/clamped_stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 using testing::decadeRods;
@@ -146,4 +146,4 @@ TEST(EquilibriumStabilityChart, SolvedEquilibriaAndTheirCriticalModes) {
   EXPECT_GE(modes, 1);
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

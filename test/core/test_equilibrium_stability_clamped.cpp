@@ -12,7 +12,7 @@
 #include "helix_rod/reference/discrete_rod.h"
 #include "helix_rod/stability/clamped_stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -424,4 +424,4 @@ TEST(EquilibriumStabilityClamped, SettleEndsEveryQuasiStaticPathInAStableEquilib
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -15,7 +15,7 @@
 #include "helix_rod/stability/stability.h"
 #include "stability_test_util.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -425,4 +425,4 @@ TEST(EquilibriumStabilityDiscrete, GeneralCantileverCrossingLoad) {
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -13,7 +13,8 @@
 #include "helix_rod/geometry/frames.h"
 #include "helix_rod/stability/clamped_stability.h"
 
-using namespace helix_rod;
+using namespace helix_rod::core;
+namespace core = helix_rod::core;  // core::RodParameters, as the node writes it
 
 namespace {
 

@@ -14,8 +14,8 @@
 #include "helix_rod/equilibria/general.h"
 #include "helix_rod/equilibria/helix.h"
 
-using namespace helix_rod;
-using namespace helix_rod::testing;
+using namespace helix_rod::core;
+using namespace helix_rod::core::testing;
 
 namespace {
 

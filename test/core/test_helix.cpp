@@ -20,7 +20,7 @@
 
 namespace {
 
-using namespace helix_rod;
+using namespace helix_rod::core;
 using LD = long double;
 
 constexpr double kPi = 3.14159265358979323846;

@@ -13,7 +13,7 @@
 #include "helix_rod/stability/clamped_stability.h"
 #include "manipulation_testing.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 using manipulation_testing::steelRod;
@@ -233,4 +233,4 @@ TEST(ManipulationChart, SelfContactNeverMissesABruteForceContact) {
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -13,7 +13,7 @@
 #include "helix_rod/manipulation/gravity.h"
 #include "manipulation_testing.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 using manipulation_testing::steelRod;
@@ -168,4 +168,4 @@ TEST(ManipulationGravity, EveryConfigurationReportsTheNumberAndTheSagOfItsBounda
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

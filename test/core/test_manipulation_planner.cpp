@@ -11,7 +11,7 @@
 #include "helix_rod/manipulation/planner.h"
 #include "manipulation_testing.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 using namespace manipulation_testing;  // NOLINT: the shared checks of the manipulation tests
@@ -215,4 +215,4 @@ TEST(ManipulationPlanner, FailuresSayWhy) {
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

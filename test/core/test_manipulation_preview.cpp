@@ -12,7 +12,7 @@
 #include "helix_rod/manipulation/tip_path.h"
 #include "manipulation_testing.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 using namespace manipulation_testing;  // NOLINT: the shared checks of the manipulation tests
@@ -193,4 +193,4 @@ TEST(ManipulationPreview, SafeFollowsTheLimits) {
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

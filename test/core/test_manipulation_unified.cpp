@@ -16,7 +16,7 @@
 #include "helix_rod/params/node_parameters.h"
 #include "manipulation_testing.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 using namespace manipulation_testing;  // NOLINT: the shared checks of the manipulation tests
@@ -178,4 +178,4 @@ TEST(ManipulationUnified, ARefusedTipSaysWhetherTheRodIsTaut) {
 }
 
 }  // namespace
-}  // namespace helix_rod
+}  // namespace helix_rod::core

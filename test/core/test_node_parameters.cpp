@@ -11,7 +11,7 @@
 
 #include "helix_rod/params/node_parameters.h"
 
-using namespace helix_rod;
+using namespace helix_rod::core;
 
 namespace {
 

@@ -11,7 +11,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/geometry/scene.h"
 
-using namespace helix_rod;
+using namespace helix_rod::core;
 
 namespace {
 

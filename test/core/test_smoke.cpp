@@ -5,13 +5,14 @@
 #include "helix_rod/equilibria/helix.h"
 
 TEST(Smoke, PaperRodModerateWrenchMatchesIntegration) {
-  const helix_rod::Rod rod = helix_rod::Rod::fromParameters(helix_rod::RodParameters{});
-  const auto sol = helix_rod::solveWrench(rod, helix_rod::Vec3(0, 0, 0.5), helix_rod::Vec3(0.05, 0, 0.2));
+  const helix_rod::core::Rod rod = helix_rod::core::Rod::fromParameters(helix_rod::core::RodParameters{});
+  const auto sol =
+      helix_rod::core::solveWrench(rod, helix_rod::core::Vec3(0, 0, 0.5), helix_rod::core::Vec3(0.05, 0, 0.2));
   ASSERT_TRUE(sol.ok());
   for (const auto& b : sol.branches) {
-    const auto r = helix_rod::integrateCosserat(rod.stiffness, helix_rod::tipState(b), rod.length, 0.0, 21);
+    const auto r = helix_rod::core::integrateCosserat(rod.stiffness, helix_rod::core::tipState(b), rod.length, 0.0, 21);
     ASSERT_TRUE(r.ok);
     for (std::size_t i = 0; i < r.s.size(); ++i)
-      EXPECT_LT((r.states[i].r - helix_rod::positionAt(b, r.s[i])).norm(), 1e-12 * rod.length);
+      EXPECT_LT((r.states[i].r - helix_rod::core::positionAt(b, r.s[i])).norm(), 1e-12 * rod.length);
   }
 }

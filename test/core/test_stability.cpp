@@ -15,8 +15,8 @@
 
 namespace {
 
-using namespace helix_rod;
-using namespace helix_rod::stability;
+using namespace helix_rod::core;
+using namespace helix_rod::core::stability;
 
 constexpr std::uint64_t kSeed = 20240611;
 

@@ -19,7 +19,7 @@
 
 namespace {
 
-using namespace helix_rod;
+using namespace helix_rod::core;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kTol = 1e-9;

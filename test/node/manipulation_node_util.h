@@ -24,15 +24,16 @@
 namespace manipulation_node {
 
 using helix_rod::PlanTipPath;
-using helix_rod::Pose;
 using helix_rod::PreviewTipPath;
-using helix_rod::Quat;
 using helix_rod::RodConfiguration;
-using helix_rod::Vec3;
+using helix_rod::core::Pose;
+using helix_rod::core::Quat;
+using helix_rod::core::Vec3;
 
 /// The node's rod (the .test files): the steel rod.
-inline const helix_rod::Rod& rod() {
-  static const helix_rod::Rod r = helix_rod::Rod::fromParameters(helix_rod::manipulation_testing::steelRod());
+inline const helix_rod::core::Rod& rod() {
+  static const helix_rod::core::Rod r =
+      helix_rod::core::Rod::fromParameters(helix_rod::core::manipulation_testing::steelRod());
   return r;
 }
 inline double length() { return rod().length; }
@@ -43,11 +44,11 @@ inline Quat quat(const geometry_msgs::Quaternion& q) { return Quat(q.w, q.x, q.y
 inline Pose pose(const geometry_msgs::Pose& m) { return Pose{vec(m.position), quat(m.orientation)}; }
 inline Vec3 baseForce(const RodConfiguration& c) { return vec(c.base_wrench.force); }
 inline Vec3 baseMoment(const RodConfiguration& c) { return vec(c.base_wrench.torque); }
-inline helix_rod::ChartPoint chart(const RodConfiguration& c) {
-  return helix_rod::chartPoint(rod(), baseForce(c), baseMoment(c));
+inline helix_rod::core::ChartPoint chart(const RodConfiguration& c) {
+  return helix_rod::core::chartPoint(rod(), baseForce(c), baseMoment(c));
 }
 inline Pose tipPose(const Vec3& in_L, const Vec3& rotation = Vec3::Zero()) {
-  return helix_rod::manipulation_testing::tipPose(length(), in_L, rotation);
+  return helix_rod::core::manipulation_testing::tipPose(length(), in_L, rotation);
 }
 
 inline geometry_msgs::Pose poseMsg(const Pose& p) {
@@ -79,7 +80,7 @@ inline nav_msgs::Path pathMsg(const std::vector<Pose>& tips) {
 /// @p tip (1e-9 L, 1e-9 rad); with @p hessian, the discrete rod there (N = 40) is stable (positive definite) iff the
 /// configuration says STABLE.
 inline void expectHeldAt(const RodConfiguration& c, const Pose& tip, bool hessian, const std::string& what) {
-  using namespace helix_rod::manipulation_testing;  // NOLINT
+  using namespace helix_rod::core::manipulation_testing;  // NOLINT
   const TipError e = cosseratTipError(rod(), baseForce(c), baseMoment(c), tip);
   ASSERT_TRUE(e.ok) << what;
   EXPECT_LT(e.position, 1e-9) << what;

@@ -29,14 +29,14 @@
 
 namespace {
 
-using helix_rod::Quat;
 using helix_rod::RodConfiguration;
 using helix_rod::SolveRod;
-using helix_rod::Vec3;
+using helix_rod::core::Quat;
+using helix_rod::core::Vec3;
 
 // The node's rod: its built-in defaults (the paper's Table 1), A = E pi d^4/64, C = A/(1 + nu).
 const helix_rod::core::RodParameters kRod{};
-const helix_rod::Stiffness kStiff = helix_rod::stiffness(kRod);
+const helix_rod::core::Stiffness kStiff = helix_rod::core::stiffness(kRod);
 const double L = kRod.length;
 
 // The frame a gripper reports the tip pose in: rod_base -> gripper, a translation and a rotation.
@@ -82,18 +82,18 @@ Vec3 tipMoment(const RodConfiguration& c) {
 
 /// The Cosserat integrator (reference/cosserat.h) from the clamp (r = 0, D = I, the answer's base wrench) to L,
 /// at @p n points.
-helix_rod::CosseratResult integrateFromBase(const RodConfiguration& c, std::size_t n = 2) {
-  helix_rod::CosseratState st;  // the clamp: d1 = y, d2 = z, d3 = x
+helix_rod::core::CosseratResult integrateFromBase(const RodConfiguration& c, std::size_t n = 2) {
+  helix_rod::core::CosseratState st;  // the clamp: d1 = y, d2 = z, d3 = x
   st.D.col(0) = Vec3::UnitY();
   st.D.col(1) = Vec3::UnitZ();
   st.D.col(2) = Vec3::UnitX();
   st.n = baseForce(c);
   st.m = baseMoment(c);
-  return helix_rod::integrateCosserat(kStiff, st, 0.0, L, n);
+  return helix_rod::core::integrateCosserat(kStiff, st, 0.0, L, n);
 }
 
 /// Material frame (x = d3, y = d1, z = d2) of a Cosserat state.
-Quat materialFrame(const helix_rod::CosseratState& s) {
+Quat materialFrame(const helix_rod::core::CosseratState& s) {
   Eigen::Matrix3d R;
   R.col(0) = s.D.col(2);
   R.col(1) = s.D.col(0);

@@ -29,10 +29,10 @@
 
 namespace {
 
-using helix_rod::Pose;
-using helix_rod::Quat;
 using helix_rod::RodConfiguration;
-using helix_rod::Vec3;
+using helix_rod::core::Pose;
+using helix_rod::core::Quat;
+using helix_rod::core::Vec3;
 
 /// The node's rod (test_grip.test): steel, d = 2 mm, L = 0.5 m.
 helix_rod::core::RodParameters steel() {
@@ -44,7 +44,7 @@ helix_rod::core::RodParameters steel() {
   return p;
 }
 const helix_rod::core::RodParameters kRod = steel();
-const helix_rod::Stiffness kStiff = helix_rod::stiffness(kRod);
+const helix_rod::core::Stiffness kStiff = helix_rod::core::stiffness(kRod);
 const double L = kRod.length;
 
 Vec3 vec(const geometry_msgs::Vector3& v) { return {v.x, v.y, v.z}; }
@@ -64,10 +64,10 @@ Pose tipPose(const Vec3& in_L, const Vec3& rotation = Vec3::Zero()) {
 /// The Cosserat integration of the answer's base wrench from the clamp: position error / L and frame error [rad]
 /// against @p tip.
 void expectIntegratedTip(const RodConfiguration& c, const Pose& tip, const std::string& what) {
-  const helix_rod::CosseratResult r = helix_rod::integrateCosserat(
-      kStiff, helix_rod::clampBaseState(vec(c.base_wrench.force), vec(c.base_wrench.torque)), 0.0, L, 2);
+  const helix_rod::core::CosseratResult r = helix_rod::core::integrateCosserat(
+      kStiff, helix_rod::core::clampBaseState(vec(c.base_wrench.force), vec(c.base_wrench.torque)), 0.0, L, 2);
   ASSERT_TRUE(r.ok) << r.message;
-  const helix_rod::CosseratState& s = r.states.back();
+  const helix_rod::core::CosseratState& s = r.states.back();
   Eigen::Matrix3d R;  // material frame: x = d3, y = d1, z = d2
   R.col(0) = s.D.col(2);
   R.col(1) = s.D.col(0);
@@ -80,13 +80,13 @@ void expectIntegratedTip(const RodConfiguration& c, const Pose& tip, const std::
 /// eigenvalue (> 0: stable).
 double discreteMinEigenvalue(const RodConfiguration& c) {
   const std::size_t N = 40;
-  const helix_rod::CosseratResult r = helix_rod::integrateCosserat(
-      kStiff, helix_rod::clampBaseState(vec(c.base_wrench.force), vec(c.base_wrench.torque)), 0.0, L, N + 1);
+  const helix_rod::core::CosseratResult r = helix_rod::core::integrateCosserat(
+      kStiff, helix_rod::core::clampBaseState(vec(c.base_wrench.force), vec(c.base_wrench.torque)), 0.0, L, N + 1);
   EXPECT_TRUE(r.ok) << r.message;
-  helix_rod::HeldDiscreteRod held = helix_rod::heldDiscreteRodFrom(kStiff, L, r.states);
-  helix_rod::DiscreteRodOptions o;
+  helix_rod::core::HeldDiscreteRod held = helix_rod::core::heldDiscreteRodFrom(kStiff, L, r.states);
+  helix_rod::core::DiscreteRodOptions o;
   o.tolerance = 1e-10;
-  const helix_rod::DiscreteRodResult solved = held.solve(o);
+  const helix_rod::core::DiscreteRodResult solved = held.solve(o);
   EXPECT_TRUE(solved.converged) << solved.message;
   return held.hessian().min_eigenvalue;
 }
@@ -235,9 +235,10 @@ Pose gripperInBase(int k) {
 }
 
 TEST_F(GripTest, TheRodFollowsAGripperMovingInTfWhileTheBaseMovesToo) {
-  helix_rod::NodeParameters np;
+  helix_rod::core::NodeParameters np;
   np.rod = kRod;
-  helix_rod::RodFollower core(kRod, helix_rod::followerOptions(np));  // the core fed the same relative poses
+  helix_rod::core::RodFollower core(kRod,
+                                    helix_rod::core::followerOptions(np));  // the core fed the same relative poses
   const int K = 10;
   for (int k = 0; k <= K; ++k) {
     const Pose rel = gripperInBase(k);
@@ -251,7 +252,7 @@ TEST_F(GripTest, TheRodFollowsAGripperMovingInTfWhileTheBaseMovesToo) {
     EXPECT_FALSE(c.snapped) << "step " << k;
     expectIntegratedTip(c, rel, "step " + std::to_string(k));
     // The core's follower continued along the same poses (the node's tip is the looked-up pose, to rounding).
-    const helix_rod::FollowOutcome o = core.follow(helix_rod::Load::tipPose(pose(c.tip_pose)));
+    const helix_rod::core::FollowOutcome o = core.follow(helix_rod::core::Load::tipPose(pose(c.tip_pose)));
     ASSERT_TRUE(o.ok) << o.error;
     const double scale = kStiff.A / L;
     EXPECT_LT((vec(c.base_wrench.torque) - o.report.base_moment).norm(), 1e-7 * scale) << "step " << k;

@@ -19,13 +19,13 @@
 #include <mutex>
 #include <string>
 
+#include "../core/elliptic_designs.h"
 #include "helix_rod/AxialLoad.h"
+#include "helix_rod/EllipticConstants.h"
 #include "helix_rod/RodConfiguration.h"
 #include "helix_rod/SolveRod.h"
-#include "helix_rod/reference/cosserat.h"
 #include "helix_rod/equilibria/helix.h"
-#include "../core/elliptic_designs.h"
-#include "constants_message.h"
+#include "helix_rod/reference/cosserat.h"
 #include "verdict_checks.h"
 
 namespace {
@@ -105,8 +105,8 @@ geometry_msgs::WrenchStamped wrench(double fx, double fy, double fz, double mx, 
   return w;
 }
 
-helix_rod::Vec3 vec(const geometry_msgs::Vector3& v) { return {v.x, v.y, v.z}; }
-helix_rod::Vec3 vec(const geometry_msgs::Point& v) { return {v.x, v.y, v.z}; }
+helix_rod::core::Vec3 vec(const geometry_msgs::Vector3& v) { return {v.x, v.y, v.z}; }
+helix_rod::core::Vec3 vec(const geometry_msgs::Point& v) { return {v.x, v.y, v.z}; }
 
 class NodeTest : public ::testing::Test {
  protected:
@@ -185,11 +185,12 @@ TEST_F(NodeTest, WrenchGivesPathTubeConfigurationAndTf) {
   // Every vertex of the sides is one rod radius (d / 2 = 2.5 mm) from the centerline (sampled finely here).
   double worst = 0.0;
   for (std::size_t i = 0; i < body; i += 7) {
-    const helix_rod::Vec3 p = vec(m->points[i]);
+    const helix_rod::core::Vec3 p = vec(m->points[i]);
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t j = 0; j + 1 < inbox.path.poses.size(); ++j) {
       // distance to the chord j..j+1
-      const helix_rod::Vec3 a = vec(inbox.path.poses[j].pose.position), b = vec(inbox.path.poses[j + 1].pose.position);
+      const helix_rod::core::Vec3 a = vec(inbox.path.poses[j].pose.position),
+                                  b = vec(inbox.path.poses[j + 1].pose.position);
       const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
       best = std::min(best, (p - (a + t * (b - a))).norm());
     }
@@ -200,7 +201,7 @@ TEST_F(NodeTest, WrenchGivesPathTubeConfigurationAndTf) {
   // radius away in the end's normal plane.
   for (std::size_t k = body; k < m->points.size(); k += 3) {
     const bool base = k < body + 16u * 3u;
-    const helix_rod::Vec3 c = base ? helix_rod::Vec3::Zero() : vec(inbox.config.tip_pose.position);
+    const helix_rod::core::Vec3 c = base ? helix_rod::core::Vec3::Zero() : vec(inbox.config.tip_pose.position);
     EXPECT_NEAR((vec(m->points[k]) - c).norm(), 0.0, 1e-12);
     for (int q = 1; q < 3; ++q) EXPECT_NEAR((vec(m->points[k + q]) - c).norm(), 0.0025, 1e-9);
   }
@@ -232,8 +233,8 @@ TEST_F(NodeTest, TfFramesAppearAndMatchTheTip) {
 double cosseratDeviation(const helix_rod::RodConfiguration& c, const nav_msgs::Path& path, double E, double nu,
                          double d) {
   helix_rod::core::RodParameters rp{E, nu, d, c.length};
-  const helix_rod::Stiffness k = helix_rod::stiffness(rp);
-  helix_rod::CosseratState st;
+  const helix_rod::core::Stiffness k = helix_rod::core::stiffness(rp);
+  helix_rod::core::CosseratState st;
   st.r = vec(c.tip_pose.position);
   const Eigen::Quaterniond q(c.tip_pose.orientation.w, c.tip_pose.orientation.x, c.tip_pose.orientation.y,
                              c.tip_pose.orientation.z);
@@ -242,12 +243,12 @@ double cosseratDeviation(const helix_rod::RodConfiguration& c, const nav_msgs::P
   st.D.col(1) = F.col(2);
   st.D.col(2) = F.col(0);
   // The tip wrench from the message's own fields: F k and M_par k + m_perp, m_perp = (F_vec x (r_tip - r_c)).
-  const helix_rod::Vec3 kk = vec(c.axis_direction);
+  const helix_rod::core::Vec3 kk = vec(c.axis_direction);
   st.n = c.axial_force * kk;
-  const helix_rod::Vec3 rc = vec(c.axis_point);
+  const helix_rod::core::Vec3 rc = vec(c.axis_point);
   st.m = c.axial_moment * kk - (st.r - rc).cross(st.n);
   const std::size_t n = path.poses.size();
-  const auto res = helix_rod::integrateCosserat(k, st, c.length, 0.0, n);
+  const auto res = helix_rod::core::integrateCosserat(k, st, c.length, 0.0, n);
   EXPECT_TRUE(res.ok) << res.message;
   double worst = 0.0;
   for (std::size_t i = 0; i < n; ++i)
@@ -304,7 +305,7 @@ TEST_F(NodeTest, ServiceAxial) {
   EXPECT_NEAR(c.axial_moment, 0.3, 1e-12);
   EXPECT_NEAR(c.twist_moment, 0.2, 1e-10);
   // Q(g) = F A (1 - g^2)^2 - (M_par - M3 g)(M3 - M_par g) = 0 with g = cos(theta), A of the default rod.
-  const double A = helix_rod::stiffness(helix_rod::core::RodParameters{}).A;
+  const double A = helix_rod::core::stiffness(helix_rod::core::RodParameters{}).A;
   const double g = std::cos(c.theta);
   const double Q = 0.5 * A * std::pow(1 - g * g, 2) - (0.3 - 0.2 * g) * (0.2 - 0.3 * g);
   EXPECT_NEAR(Q, 0.0, 1e-14);
@@ -466,11 +467,11 @@ TEST_F(NodeTest, BadWrenchCasesKeepLastGoodPathAndTube) {
 // CONSTANTS: general (elliptic) configurations from (a, l, m, p) against an independent Cosserat integration
 // started from the response's own tip pose and load fields.
 TEST_F(NodeTest, ServiceConstantsAgreesWithIndependentIntegration) {
-  using namespace helix_rod::testing;
+  using namespace helix_rod::core::testing;
   const double A = paperStiffness().A;
   for (const Design& d : designs()) {
     SCOPED_TRACE(d.name);
-    const helix_rod::EllipticConstants c = constantsFromRoots(d);
+    const helix_rod::core::EllipticConstants c = constantsFromRoots(d);
     helix_rod::SolveRod srv;
     srv.request.mode = helix_rod::SolveRod::Request::CONSTANTS;
     srv.request.a = c.a;
@@ -626,18 +627,19 @@ TEST_F(NodeTest, AxialLoadTopicIsSolved) {
 // bad constants are rejected like the service rejects them and keep the last good state; a wrench after it is
 // solved afresh (no continuation from a general configuration).
 TEST_F(NodeTest, ConstantsTopicIsDrawn) {
-  using namespace helix_rod::testing;
-  ros::Publisher cp = test_support::advertiseConstants(nh_, "/helix_rod/constants");
+  using namespace helix_rod::core::testing;
+  ros::Publisher cp = nh_.advertise<helix_rod::EllipticConstants>("/helix_rod/constants", 1);
   const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(10.0);
   while (cp.getNumSubscribers() == 0 && ros::WallTime::now() < end) ros::WallDuration(0.01).sleep();
   ASSERT_GT(cp.getNumSubscribers(), 0u);
   // A design whose period fits the node's 40 mm rod a few times.
   const Design& d = designs()[1];
-  const helix_rod::EllipticConstants c = constantsFromRoots(d);
-  struct {
-    std_msgs::Header header;
-    double a, l, m, p;
-  } msg{std_msgs::Header(), c.a, c.l, c.m, c.p};
+  const helix_rod::core::EllipticConstants c = constantsFromRoots(d);
+  helix_rod::EllipticConstants msg;
+  msg.a = c.a;
+  msg.l = c.l;
+  msg.m = c.m;
+  msg.p = c.p;
   msg.header.stamp = ros::Time::now();
   int c0, p0, m0;
   {
@@ -646,7 +648,7 @@ TEST_F(NodeTest, ConstantsTopicIsDrawn) {
     p0 = inbox.paths;
     m0 = inbox.markers;
   }
-  test_support::publishConstants(cp, msg.header, msg.a, msg.l, msg.m, msg.p);
+  cp.publish(msg);
   ASSERT_TRUE(waitFor([&] { return inbox.configs > c0 && inbox.paths > p0 && inbox.markers > m0 &&
                                    inbox.path.header.stamp == msg.header.stamp &&
                                    inbox.marker.markers.back().header.stamp == msg.header.stamp; },
@@ -687,7 +689,7 @@ TEST_F(NodeTest, ConstantsTopicIsDrawn) {
       c0 = inbox.configs;
     }
     msg.p = bad_p;
-    test_support::publishConstants(cp, msg.header, msg.a, msg.l, msg.m, msg.p);
+    cp.publish(msg);
     ASSERT_TRUE(waitFor([&] { return inbox.diags > d0; }, 10.0)) << "no diagnostics for p = " << bad_p;
     std::lock_guard<std::mutex> l(inbox.mu);
     EXPECT_NE(inbox.diag.status[0].message.find(std::isnan(bad_p) ? "NaN" : "constants"), std::string::npos)
@@ -724,7 +726,7 @@ std::vector<helix_rod::RodConfiguration> rampConfigs(ros::Publisher& pub, int st
 // fixed torque. R shrinks, theta falls (the helix angle pi/2 - theta grows), the limit is the straight rod,
 // and the branch followed stays the tension branch with no jump. test_ramp.test runs it on a fresh node.
 TEST_F(NodeTest, RampPaperFig4) {
-  const double A = helix_rod::stiffness(helix_rod::core::RodParameters{}).A;
+  const double A = helix_rod::core::stiffness(helix_rod::core::RodParameters{}).A;
   const double F0 = 47.5, R0 = 0.005, g0 = 0.2, s0 = std::sqrt(1 - g0 * g0);
   const double Mperp = F0 * R0, Mpar = (F0 * R0 * R0 * g0 + A * s0 * s0) / (R0 * s0);
   const int steps = 250;

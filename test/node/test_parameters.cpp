@@ -6,6 +6,7 @@
 #include "helix_rod/ros/parameters.h"
 
 using namespace helix_rod;
+using namespace helix_rod::core;  // NodeParameters, changedLevels
 
 TEST(Parameters, TablesAndTheCfgListTheSameLiveParameters) { EXPECT_EQ(compareWithConfig(), ""); }
 

@@ -47,8 +47,9 @@ TEST_F(ManipulationTest, PreviewFindsTheSnapAndThePlanAvoidsIt) {
   const std::size_t snap = pv.snap_indices.front();
   EXPECT_EQ(pv.first_unsafe, static_cast<int>(snap));
   // The independent fine continuation of the held branch along the turn: where it folds.
-  const helix_rod::manipulation_testing::FineBranch fine = helix_rod::manipulation_testing::fineContinuation(
-      rod(), baseForce(held), baseMoment(held), turned, 0.5, 1.0 / (5 * kTurnSteps));
+  const helix_rod::core::manipulation_testing::FineBranch fine =
+      helix_rod::core::manipulation_testing::fineContinuation(rod(), baseForce(held), baseMoment(held), turned, 0.5,
+                                                              1.0 / (5 * kTurnSteps));
   ASSERT_GT(fine.fold, 0.0) << "the fine continuation reached f = 0.5 without a fold";
   const int expected = static_cast<int>(std::ceil(fine.fold * kTurnSteps)) - 1;
   std::printf("[ preview ] fold at path fraction %.7f (fine continuation), snap at pose %zu (expected %d), %.4g J\n",
@@ -61,7 +62,7 @@ TEST_F(ManipulationTest, PreviewFindsTheSnapAndThePlanAvoidsIt) {
     std::size_t k = 0;
     while (k + 1 < fine.f.size() && fine.f[k] < f - 1e-12) ++k;
     ASSERT_NEAR(fine.f[k], f, 1e-12);
-    const helix_rod::ChartPoint want = helix_rod::chartPoint(rod(), fine.n[k], fine.m[k]);
+    const helix_rod::core::ChartPoint want = helix_rod::core::chartPoint(rod(), fine.n[k], fine.m[k]);
     EXPECT_LT((chart(pv.configurations[i]) - want).norm(), 1e-7 * std::max(1.0, want.norm())) << "pose " << i;
     EXPECT_FALSE(pv.configurations[i].snapped);
   }
@@ -70,7 +71,7 @@ TEST_F(ManipulationTest, PreviewFindsTheSnapAndThePlanAvoidsIt) {
   const double f_from = quat(from.tip_pose.orientation).angularDistance(Quat::Identity()) / std::fabs(kTurn);
   EXPECT_NEAR(f_from, fine.fold, 1e-5);
   expectHeldAt(from, pose(from.tip_pose), false, "the equilibrium left behind");
-  const helix_rod::ChartPoint fine_last = helix_rod::chartPoint(rod(), fine.n.back(), fine.m.back());
+  const helix_rod::core::ChartPoint fine_last = helix_rod::core::chartPoint(rod(), fine.n.back(), fine.m.back());
   EXPECT_LT((chart(from) - fine_last).norm(), 0.02 * fine_last.norm());
   // To: an equilibrium at the snap's pose, stable (the discrete Hessian too), on another branch.
   const RodConfiguration& to = pv.snap_to.front();

@@ -28,11 +28,11 @@
 #include "verdict_checks.h"
 
 using helix_rod::RodConfiguration;
-using helix_rod::Vec3;
+using helix_rod::core::Vec3;
 
 namespace {
 
-const helix_rod::Rod kRod = helix_rod::Rod::fromParameters(helix_rod::core::RodParameters{});
+const helix_rod::core::Rod kRod = helix_rod::core::Rod::fromParameters(helix_rod::core::RodParameters{});
 const double kA = kRod.stiffness.A, kL = kRod.length;
 const double kPE = M_PI * M_PI * kA / (4.0 * kL * kL);
 constexpr int kStepsA = 120, kStepsB = 120;
@@ -62,16 +62,18 @@ TEST(SnapSweep, PassesTheBucklingLoadThenSnapsOnceWherePredicted) {
   }
   // The prediction: fine continuation in the core.
   constexpr int kFine = 20;
-  helix_rod::ClampedOptions co;
+  helix_rod::core::ClampedOptions co;
   co.find_others = false;
-  helix_rod::ClampedSolution cur = helix_rod::solveClampedWrench(kRod, loadAt(0), Vec3::Zero(), co);
+  helix_rod::core::ClampedSolution cur = helix_rod::core::solveClampedWrench(kRod, loadAt(0), Vec3::Zero(), co);
   ASSERT_TRUE(cur.ok()) << cur.message;
   double t_fold = -1.0;
   for (int k = 1; k <= (kStepsA + kStepsB) * kFine && t_fold < 0.0; ++k) {
     const double t = static_cast<double>(k) / kFine;
-    const helix_rod::ClampedSolution next = helix_rod::continueClampedWrench(kRod, cur.selected, loadAt(t), Vec3::Zero(), co);
-    if (!next.ok() || helix_rod::clampedStability(kRod, next.selected, helix_rod::StabilityBoundary::CANTILEVER).stability ==
-                          helix_rod::Stability::UNSTABLE) {
+    const helix_rod::core::ClampedSolution next =
+        helix_rod::core::continueClampedWrench(kRod, cur.selected, loadAt(t), Vec3::Zero(), co);
+    if (!next.ok() ||
+        helix_rod::core::clampedStability(kRod, next.selected, helix_rod::core::StabilityBoundary::CANTILEVER)
+                .stability == helix_rod::core::Stability::UNSTABLE) {
       t_fold = t;
       break;
     }

@@ -61,7 +61,7 @@
 #include "helix_rod/equilibria/state.h"
 #include "helix_rod/geometry/centerline.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Which closed form a clamped rod uses (see the file comment).
 enum class ClampedForm : std::uint8_t { STRAIGHT = 0, COUPLE = 1, ELLIPTIC = 2 };
@@ -328,4 +328,4 @@ ClampedSolution solveClampedPose(const Rod& rod, const Pose& tip, const ClampedO
 ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& previous, const Pose& tip,
                                     const ClampedOptions& opt = ClampedOptions());
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

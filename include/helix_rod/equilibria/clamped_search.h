@@ -66,7 +66,7 @@
 
 #include "helix_rod/equilibria/clamped.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// The searched box: |n| L^2/A <= kSearchForceBox.
 constexpr double kSearchForceBox = 200.0;
@@ -117,4 +117,4 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip,
 ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const Vec3& torque,
                                         const ClampedSearchOptions& opt = ClampedSearchOptions());
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -12,7 +12,7 @@
 #include "helix_rod/equilibria/general.h"
 #include "helix_rod/geometry/centerline.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /**
  * @brief The central axis of a clamped rod's wrench: direction k = n/|n| through the point n x m(0)/|n|^2 (the
@@ -50,4 +50,4 @@ struct ClampedSummary {
 ClampedSummary clampedSummary(const ClampedEquilibrium& e, const std::vector<CenterlineSample>& samples,
                               double diameter);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -21,7 +21,7 @@
 
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 struct ContinuationOptions {
   double max_jump = 0.5;    ///< [rad] largest branchDistance of one accepted sub-step
@@ -44,4 +44,4 @@ ContinuationResult followBranch(const Rod& rod, const HelixBranch& previous, con
                                 const Vec3& F1, const Vec3& M1, const Solution& target,
                                 const ContinuationOptions& opt = ContinuationOptions());
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -82,13 +82,9 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/material.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
-// The ROS message helix_rod::EllipticConstants has the same name. As for RodParameters (material.h), the core type
-// lives in the inline namespace `core`: core code and ROS-free users write EllipticConstants; ROS code, where both
-// are visible, writes helix_rod::core::EllipticConstants for this struct (and includes the message first).
-inline namespace core {
-
+// The ROS message helix_rod::EllipticConstants has the same name; this struct is helix_rod::core::EllipticConstants.
 /// The paper's integral constants (physics.md §6): a [1/m^2], l [1/m], m [1/m], p [1/m^2].
 struct EllipticConstants {
   double a = 0.0;
@@ -96,8 +92,6 @@ struct EllipticConstants {
   double m = 0.0;
   double p = 0.0;
 };
-
-}  // namespace core
 
 /// f(g) = (a - p g)(1 - g^2) - (m - l g)^2 [1/m^2], evaluated in the structured form.
 double ellipticF(const core::EllipticConstants& c, double g);
@@ -284,4 +278,4 @@ Vec3 ellipticMoment(const EllipticCurve& curve, const EllipticPhasePoint& q);
 /// The paper's constants of a helix branch (its a, l, m, p fields).
 inline core::EllipticConstants constantsOf(const HelixBranch& b) { return core::EllipticConstants{b.a, b.l, b.m, b.p}; }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -24,7 +24,7 @@
 #include "helix_rod/equilibria/elliptic.h"
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 struct SelfContact {
   bool contact = false;   ///< distance < d, or curvature > 2/d
@@ -61,4 +61,4 @@ double maxCurvature(const EllipticCurve& c);
 ///   E = (A/2) [(a - m^2 + l^2) L - p zeta(L)] + (C/2) u3^2 L   [J]
 double elasticEnergy(const EllipticConfiguration& cf);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -22,7 +22,7 @@
 
 #include "helix_rod/material.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 using Vec3 = Eigen::Vector3d;
 using Quat = Eigen::Quaterniond;
@@ -120,7 +120,7 @@ struct Solution {
 struct Rod {
   Stiffness stiffness;
   double length = 0.0;
-  static Rod fromParameters(const core::RodParameters& p) { return Rod{helix_rod::stiffness(p), p.length}; }
+  static Rod fromParameters(const core::RodParameters& p) { return Rod{core::stiffness(p), p.length}; }
 };
 
 /**
@@ -229,4 +229,4 @@ Vec3 positionAt(const HelixBranch& b, double s);
 /// Frame at s: columns tangent, principal normal (-e_rho), binormal.
 Eigen::Matrix3d frameAt(const HelixBranch& b, double s);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

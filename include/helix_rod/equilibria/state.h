@@ -10,7 +10,7 @@
 
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Rod state at one arc length: position, material frame (columns d1, d2, d3 = tangent), internal n and m.
 struct CosseratState {
@@ -20,4 +20,4 @@ struct CosseratState {
   Vec3 m = Vec3::Zero();
 };
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -86,7 +86,7 @@
 #include "helix_rod/equilibria/elliptic.h"
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Controls of the descent.
 struct SteepestDescentOptions {
@@ -202,4 +202,4 @@ struct PaperEquations {
 };
 PaperEquations paperEquations(const EllipticConstants& c, double R, double beta);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

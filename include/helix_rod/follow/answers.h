@@ -24,7 +24,7 @@
 #include "helix_rod/geometry/scene.h"
 #include "helix_rod/stability/clamped_stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// What every answer is asked with: the verdicts and the sampling rule (the node's parameters).
 struct RuleOptions {
@@ -111,4 +111,4 @@ struct ClampedAnswer {
 ClampedAnswer answerClamped(const Rod& rod, double diameter, ClampedSolution sol, Boundary boundary,
                             const ClampedTarget* target, const RuleOptions& opt);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -17,7 +17,7 @@
 #include "helix_rod/geometry/centerline.h"
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// How the rod is held. Same numbering as RodConfiguration.msg's BOUNDARY_*.
 enum class Boundary : std::uint8_t {
@@ -113,4 +113,4 @@ void clearVerdict(RodReport* r, const std::string& why = "not computed (compute_
 /// The verdict's fields: stability, conjugate point, margin (0 when UNKNOWN) and note.
 void applyVerdict(const StabilityVerdict& v, RodReport* r);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

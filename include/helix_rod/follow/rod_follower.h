@@ -33,7 +33,7 @@
 #include "helix_rod/geometry/drawable.h"
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// One input, tagged by its kind. Vectors in the base frame.
 struct Load {
@@ -162,4 +162,4 @@ class RodFollower {
   std::shared_ptr<const ClampedEquilibrium> published_clamped_;  ///< the last outcome's, if clamped
 };
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

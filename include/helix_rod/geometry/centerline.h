@@ -9,7 +9,7 @@
 
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// One centerline sample: arc length, position, orientation (x = tangent, y = principal normal, z = binormal).
 struct CenterlineSample {
@@ -58,4 +58,4 @@ inline std::size_t tubeVertexCount(std::size_t samples, int sides, bool caps) {
                                   : ((samples - 1) * 6 + (caps ? 6 : 0)) * static_cast<std::size_t>(sides);
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -22,7 +22,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/geometry/centerline.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// A rod shape that can be sampled and drawn (see the file comment).
 class DrawableShape {
@@ -101,4 +101,4 @@ class FunctionShape final : public DrawableShape {
   double kappa_max_;
 };
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

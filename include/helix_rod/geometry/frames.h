@@ -9,7 +9,7 @@
 #include "helix_rod/equilibria/elliptic.h"
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// The frame at @p origin with z = @p z and x = @p x (unit and perpendicular), y = z x x.
 Pose axisFrame(const Vec3& origin, const Vec3& z, const Vec3& x);
@@ -30,4 +30,4 @@ Pose ellipticAxisFrame(const EllipticConfiguration& cf);
 /// the tip (any perpendicular when the tip is on the axis, within 1e-12 L).
 Pose clampedAxisFrame(const ClampedEquilibrium& e);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -18,7 +18,7 @@
 #include <utility>
 #include <vector>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Static k-d tree over D-dimensional float points, each with a 32-bit id; exact k-nearest queries.
 template <int D>
@@ -145,4 +145,4 @@ class KdTree {
   std::vector<Node> nodes_;
 };
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -21,7 +21,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/geometry/drawable.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 struct SceneOptions {
   bool adaptive = true;            ///< sample count from the chord tolerance (else fixed_samples)
@@ -71,4 +71,4 @@ void levelOfDetail(const DrawableShape& shape, const SceneOptions& opt, ScenePla
 /// opt.fixed_samples without adaptive sampling, else the plan's, but never the cylinder's 2 (at least min_samples).
 std::size_t pathSamples(const DrawableShape& shape, const SceneOptions& opt);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -8,7 +8,7 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/helix.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Two helix branches: the largest of the tip displacement, the radius change, the tip tangent's turn times L
 /// and the axis point's displacement.
@@ -18,4 +18,4 @@ double shapeChange(const HelixBranch& a, const HelixBranch& b);
 /// frame's tangent and d1 turns times L.
 double shapeChange(const ClampedEquilibrium& a, const ClampedEquilibrium& b);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

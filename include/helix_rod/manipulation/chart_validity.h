@@ -38,7 +38,7 @@
 #include "helix_rod/material.h"
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// A point of the base-wrench chart: (n L^2/A, m(0) L/A), base-frame components (dimensionless).
 using ChartPoint = Eigen::Matrix<double, 6, 1>;
@@ -224,4 +224,4 @@ class HeldRodChecker {
   mutable std::map<std::array<double, 6>, ChartCheck> cache_;
 };
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

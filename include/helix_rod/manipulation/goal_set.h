@@ -10,7 +10,7 @@
 
 #include "helix_rod/equilibria/clamped.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /**
  * @brief Every equilibrium found of @p rod held with its tip at @p tip (base frame, material frame x = d3), distinct.
@@ -20,4 +20,4 @@ namespace helix_rod {
  */
 std::vector<ClampedEquilibrium> heldEquilibriaAt(const Rod& rod, const Pose& tip);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -12,7 +12,7 @@
 #include "helix_rod/follow/report.h"
 #include "helix_rod/material.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Standard gravity [m/s^2].
 constexpr double kStandardGravity = 9.80665;
@@ -50,4 +50,4 @@ GravityEstimate gravityEstimate(const core::RodParameters& rod, double density, 
 /// BOTH_CLAMPED, sag_cantilever for a rod held by one end: CLAMPED and the free rod's helices). 0 when not given.
 void applyGravity(const GravityEstimate& g, RodReport* r);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -20,7 +20,7 @@
 #include "helix_rod/material.h"
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// The OMPL planner that searches the chart.
 enum class ChartPlanner : std::uint8_t { RRT_CONNECT = 0, PRM = 1 };
@@ -110,4 +110,4 @@ struct PlanResult {
 PlanResult planTipPath(const core::RodParameters& rod, const HeldStart& start, const Pose& goal,
                        const PlanOptions& options = PlanOptions());
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -19,7 +19,7 @@
 #include "helix_rod/material.h"
 #include "helix_rod/stability/clamped_stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Where a held rod starts: the straight rod (tip at (L, 0, 0), identity) or a held equilibrium.
 struct HeldStart {
@@ -119,4 +119,4 @@ PathPreview previewTipPath(RodFollower follower, const std::vector<Pose>& tips,
 PathPreview previewTipPath(const core::RodParameters& rod, const HeldStart& start, const std::vector<Pose>& tips,
                            const HeldRodLimits& limits = HeldRodLimits());
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

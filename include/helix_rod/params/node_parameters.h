@@ -20,7 +20,7 @@
 #include "helix_rod/geometry/scene.h"
 #include "helix_rod/material.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Node parameters (README lists each with type, default, range, unit; cfg/HelixRod.cfg the live ones).
 struct NodeParameters {
@@ -236,4 +236,4 @@ SceneOptions sceneOptions(const NodeParameters& p, double diameter);
 /// The follower's rules of @p p (its rod's diameter for the sampling rule).
 FollowerOptions followerOptions(const NodeParameters& p);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -17,7 +17,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/equilibria/state.h"  // CosseratState
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 enum class Stepper { RK8PD, RKF45, RK4 };
 
@@ -46,4 +46,4 @@ CosseratResult integrateCosserat(const Stiffness& k, const CosseratState& start,
 /// The state at the tip of a helix branch: r(L), its frame (d3 = tangent), n = F_vec, m = M_vec.
 CosseratState tipState(const HelixBranch& b);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

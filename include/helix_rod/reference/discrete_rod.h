@@ -38,7 +38,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/reference/cosserat.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 struct DiscreteRodOptions {
   double tolerance = 1e-12;    ///< on the scaled residual max_j |r_j| / (h (|F| + |M|/L + A/L^2))
@@ -256,4 +256,4 @@ HeldDiscreteRod heldDiscreteRodFrom(const Stiffness& k, double length, const std
  */
 DiscreteRod discreteRodFor(const Rod& rod, const HelixBranch& b, std::size_t segments);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -18,7 +18,7 @@
 
 #include "helix_rod/reference/shooting.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Settings of the multi-start.
 struct MultistartOptions {
@@ -46,4 +46,4 @@ MultistartResult multistartClampedPose(const Rod& rod, const Pose& tip,
 MultistartResult multistartClampedWrench(const Rod& rod, const Vec3& force, const Vec3& torque,
                                          const MultistartOptions& opt = MultistartOptions());
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

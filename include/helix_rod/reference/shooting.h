@@ -19,7 +19,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/reference/cosserat.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 struct ShootingOptions {
   CosseratOptions ode;            ///< integrator and its tolerances (the accuracy setting)
@@ -51,4 +51,4 @@ ShootingResult shootClampedWrench(const Rod& rod, const Vec3& force, const Vec3&
 ShootingResult shootClampedPose(const Rod& rod, const Pose& tip, const Vec3& n_guess, const Vec3& m0_guess,
                                 const ShootingOptions& opt = ShootingOptions());
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

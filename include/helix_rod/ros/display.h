@@ -28,16 +28,16 @@ class Display {
  public:
   /// Advertises ~centerline and ~markers (latched, whatever the publish_* switches say, so that switching one on
   /// live needs no new topic). @p name: for logs.
-  Display(ros::NodeHandle& nh, const std::string& name, const NodeParameters& p);
+  Display(ros::NodeHandle& nh, const std::string& name, const core::NodeParameters& p);
   ~Display();
   Display(const Display&) = delete;
   Display& operator=(const Display&) = delete;
 
   /// The drawing's parameters; with @p redraw the latest outcome is stale again (request(true) draws it).
-  void configure(const NodeParameters& p, bool redraw);
+  void configure(const core::NodeParameters& p, bool redraw);
   /// The latest outcome, its published configuration (for the label) and header: stale on both topics. Nothing
   /// is drawn here (called under the caller's lock, in the order of the outcomes).
-  void show(FollowOutcome&& o, const RodConfiguration::ConstPtr& config, const std_msgs::Header& header);
+  void show(core::FollowOutcome&& o, const RodConfiguration::ConstPtr& config, const std_msgs::Header& header);
   /// The shape shown stays, its label becomes @p config's (a refused gripper pose: the reason): the markers are
   /// stale again. Under the caller's lock, like show().
   void relabel(const RodConfiguration::ConstPtr& config);
@@ -51,12 +51,12 @@ class Display {
   /// What one drawing needs, copied out of the state.
   struct Frame {
     bool path = false, markers = false;
-    NodeParameters p;
-    std::shared_ptr<const DrawableShape> shape;
+    core::NodeParameters p;
+    std::shared_ptr<const core::DrawableShape> shape;
     std_msgs::Header header;
     std::string label;
-    Vec3 label_at = Vec3::Zero();
-    std::vector<Ghost> ghosts;
+    core::Vec3 label_at = core::Vec3::Zero();
+    std::vector<core::Ghost> ghosts;
   };
   bool take(bool forced, Frame* f, double* wait);  ///< the due drawing (mutex_ taken here)
   void draw(const Frame& f);                       ///< draw_mutex_ held
@@ -70,14 +70,14 @@ class Display {
   MarkerBuffers buffers_;
 
   std::mutex mutex_;  ///< guards the state below
-  NodeParameters p_;
+  core::NodeParameters p_;
   bool have_ = false;
-  HelixBranch branch_;                          ///< the latest helix (shape_ is made from it when first drawn)
-  std::shared_ptr<const DrawableShape> shape_;
+  core::HelixBranch branch_;                    ///< the latest helix (shape_ is made from it when first drawn)
+  std::shared_ptr<const core::DrawableShape> shape_;
   RodConfiguration::ConstPtr config_;
   std_msgs::Header header_;
-  Vec3 label_at_ = Vec3::Zero();
-  std::vector<Ghost> ghosts_;
+  core::Vec3 label_at_ = core::Vec3::Zero();
+  std::vector<core::Ghost> ghosts_;
   bool path_stale_ = false, markers_stale_ = false;  ///< the latest outcome not yet drawn on that topic
   ros::WallTime last_draw_;
   bool armed_ = false;  ///< the one-shot timer will draw a held-back outcome

@@ -22,8 +22,8 @@
 #include <string>
 
 #include "helix_rod/AxialLoad.h"
+#include "helix_rod/EllipticConstants.h"
 #include "helix_rod/follow/rod_follower.h"
-#include "helix_rod/ros/constants_topic.h"
 
 namespace helix_rod {
 
@@ -38,17 +38,17 @@ class FrameResolver {
   const std::string& baseFrame() const { return base_; }
 
   /// A wrench (WRENCH): finite, rotated into the base frame. False: @p error says why.
-  bool toLoad(const geometry_msgs::WrenchStamped& w, Load* load, std::string* error);
+  bool toLoad(const geometry_msgs::WrenchStamped& w, core::Load* load, std::string* error);
   /// A held tip (TIP_POSE): a checked pose (checkedPose) carried into the base frame by the whole transform.
-  bool toLoad(const geometry_msgs::PoseStamped& p, Load* load, std::string* error);
+  bool toLoad(const geometry_msgs::PoseStamped& p, core::Load* load, std::string* error);
   /// An axial load (AXIAL): finite, in the base frame.
-  bool toLoad(const AxialLoad& a, Load* load, std::string* error);
+  bool toLoad(const AxialLoad& a, core::Load* load, std::string* error);
   /// The paper's constants (CONSTANTS): in the base frame (finiteness is the core's check).
-  bool toLoad(const ConstantsInput& c, Load* load, std::string* error);
+  bool toLoad(const EllipticConstants& c, core::Load* load, std::string* error);
 
   /// The rigid transform base_frame <- @p frame at @p stamp as a pose (identity for an empty frame or the base
   /// frame; starts the tf listener on first use). False: @p error, naming @p what cannot be expressed.
-  bool lookupToBase(const std::string& frame, const ros::Time& stamp, const std::string& what, Pose* T,
+  bool lookupToBase(const std::string& frame, const ros::Time& stamp, const std::string& what, core::Pose* T,
                     std::string* error);
 
   /**
@@ -57,10 +57,10 @@ class FrameResolver {
    * transform's time. False: @p error says why; @p warming_up true while the listener is younger than
    * kFirstLookupWait (its buffer still filling: not worth a warning).
    */
-  bool latestToBase(const std::string& frame, Pose* T, ros::Time* stamp, std::string* error, bool* warming_up);
+  bool latestToBase(const std::string& frame, core::Pose* T, ros::Time* stamp, std::string* error, bool* warming_up);
 
   /// A pose message checked: finite, a unit quaternion (within kQuaternionTolerance; then normalised).
-  static bool checkedPose(const geometry_msgs::Pose& m, Pose* out, std::string* error);
+  static bool checkedPose(const geometry_msgs::Pose& m, core::Pose* out, std::string* error);
   /// How far a unit quaternion may be off unit length before a pose is refused.
   static constexpr double kQuaternionTolerance = 1e-3;
 
@@ -69,7 +69,7 @@ class FrameResolver {
   /// Starts the listener if needed; the seconds since it started (mutex_ taken here) and the timeout in force.
   double listenerAge(double* timeout);
   /// buffer_'s transform into a pose (and its stamp).
-  bool lookup(const std::string& frame, const ros::Time& time, double timeout, const std::string& what, Pose* T,
+  bool lookup(const std::string& frame, const ros::Time& time, double timeout, const std::string& what, core::Pose* T,
               ros::Time* stamp, std::string* error);
 
   const std::string base_;

@@ -29,23 +29,23 @@ namespace helix_rod {
 class GripFollower {
  public:
   /// Takes a gripper pose (base frame, material frame) looked up at @p stamp from @p frame.
-  using Apply = std::function<void(const Pose& tip, const ros::Time& stamp, const std::string& frame)>;
+  using Apply = std::function<void(const core::Pose& tip, const ros::Time& stamp, const std::string& frame)>;
   /// Reports a failed lookup (already throttled here).
   using Report = std::function<void(const std::string& why)>;
 
   /// The timer runs while p.grip_frame is set. @p frames must outlive this object.
-  GripFollower(ros::NodeHandle& nh, FrameResolver& frames, const NodeParameters& p, Apply apply, Report report);
+  GripFollower(ros::NodeHandle& nh, FrameResolver& frames, const core::NodeParameters& p, Apply apply, Report report);
   ~GripFollower();
   GripFollower(const GripFollower&) = delete;
   GripFollower& operator=(const GripFollower&) = delete;
 
   /// grip_frame (a new frame: its first pose is always handed over), follow_rate, change_tolerance, the rod's
   /// length. Not under the node's lock (stopping the timer waits for a running tick, which may wait for it).
-  void configure(const NodeParameters& p);
+  void configure(const core::NodeParameters& p);
   /// Stops the timer (before the node's other members go).
   void stop();
   /// The largest displacement a move from @p a to @p b gives the rod: max(|dr|, L dtheta) [m].
-  static double poseMove(const Pose& a, const Pose& b, double length);
+  static double poseMove(const core::Pose& a, const core::Pose& b, double length);
   /// A move of at most this many L is no move (rounding: e.g. a still gripper and base on one moving robot).
   static constexpr double kStillMove = 1e-10;
 
@@ -65,7 +65,7 @@ class GripFollower {
   double tolerance_ = 0.0;  ///< change_tolerance [m]
   double length_ = 1.0;     ///< L [m]
   bool have_last_ = false;  ///< last_ is the pose handed over last (for frame_)
-  Pose last_;
+  core::Pose last_;
   std::string last_error_;  ///< the last failure reported
   ros::WallTime last_report_;
 };

@@ -23,8 +23,8 @@ namespace helix_rod {
 
 /// Storage reused from one drawing to the next, and the last simplification said.
 struct MarkerBuffers {
-  std::vector<CenterlineSample> samples;
-  std::vector<Vec3> vertices;
+  std::vector<core::CenterlineSample> samples;
+  std::vector<core::Vec3> vertices;
   std::string last_warning;
 };
 
@@ -33,12 +33,12 @@ struct MarkerBuffers {
  * label @p label above @p label_at (publish_labels; ns "label") into @p arr. A simplification made to stay within the
  * vertex budget is logged (as @p name) when it differs from the last one.
  */
-void addRodMarkers(const DrawableShape& shape, const NodeParameters& p, const std_msgs::Header& h,
-                   const std::string& label, const Vec3& label_at, const std::string& name, MarkerBuffers* buffers,
-                   visualization_msgs::MarkerArray* arr);
+void addRodMarkers(const core::DrawableShape& shape, const core::NodeParameters& p, const std_msgs::Header& h,
+                   const std::string& label, const core::Vec3& label_at, const std::string& name,
+                   MarkerBuffers* buffers, visualization_msgs::MarkerArray* arr);
 
 /// The ghosts (ns "branches"): thin translucent tubes, 0.4 of the diameter, green stable, red unstable.
-void addGhostMarkers(const std::vector<Ghost>& ghosts, const NodeParameters& p, const std_msgs::Header& h,
+void addGhostMarkers(const std::vector<core::Ghost>& ghosts, const core::NodeParameters& p, const std_msgs::Header& h,
                      visualization_msgs::MarkerArray* arr);
 
 /// The colours of ghosts and previews (translucent): green stable (within the limits), orange stable but outside a
@@ -48,22 +48,22 @@ const std::vector<double>& tintColour(Tint t);
 
 /// A shape drawn as a ghost, with its tint.
 struct TintedShape {
-  std::shared_ptr<const DrawableShape> shape;
+  std::shared_ptr<const core::DrawableShape> shape;
   Tint tint = Tint::STABLE;
 };
 
 /// Ghost tubes (@p width [m] across, 0: 0.4 of the diameter; 8 sides; a line below a pixel) of @p shapes in
 /// namespace @p ns, ids from 0.
-void addTintedTubes(const std::vector<TintedShape>& shapes, const NodeParameters& p, const std_msgs::Header& h,
+void addTintedTubes(const std::vector<TintedShape>& shapes, const core::NodeParameters& p, const std_msgs::Header& h,
                     const std::string& ns, visualization_msgs::MarkerArray* arr, double width = 0.0);
 
 /// The width of the previewed and planned rods: 0.4 of the diameter, at least 0.003 L (seen at the scale of L).
-double previewGhostWidth(const NodeParameters& p);
+double previewGhostWidth(const core::NodeParameters& p);
 
 /// A gripper path: one LINE_STRIP through @p points, @p width [m] wide, vertex i in the colour of @p tints[i]; and
 /// one SPHERE_LIST (ns + "_marks", 4 widths across) at the points whose @p marked flag is set, in red.
-void addTipPathMarkers(const std::vector<Vec3>& points, const std::vector<Tint>& tints, const std::vector<bool>& marked,
-                       double width, const std_msgs::Header& h, const std::string& ns,
+void addTipPathMarkers(const std::vector<core::Vec3>& points, const std::vector<Tint>& tints,
+                       const std::vector<bool>& marked, double width, const std_msgs::Header& h, const std::string& ns,
                        visualization_msgs::MarkerArray* arr);
 
 /// The label's text: radius, turns and load (helix), the range of rho (general), |n| and |m(0)| (clamped).

@@ -17,13 +17,13 @@
 namespace helix_rod {
 
 /// Reads and validates ~parameters. On failure logs ROS_ERROR naming the parameter and its range; returns false.
-bool readParameters(const ros::NodeHandle& pnh, NodeParameters* p);
+bool readParameters(const ros::NodeHandle& pnh, core::NodeParameters* p);
 
 /// The live parameters (the table rows with a level) of @p p into the HelixRodConfig fields of the same names.
-void toConfig(const NodeParameters& p, HelixRodConfig* c);
+void toConfig(const core::NodeParameters& p, HelixRodConfig* c);
 
 /// The HelixRodConfig fields into the live parameters of the same names of @p p.
-void fromConfig(const HelixRodConfig& c, NodeParameters* p);
+void fromConfig(const HelixRodConfig& c, core::NodeParameters* p);
 
 /// Empty when the tables and cfg/HelixRod.cfg list the same live parameters with the same types and levels, else
 /// what differs.
@@ -32,19 +32,19 @@ std::string compareWithConfig();
 /// The parameters in force: what the service and the node's other readers take a copy of.
 class ParameterStore {
  public:
-  explicit ParameterStore(const NodeParameters& p) : p_(p) {}
-  NodeParameters get() const {
+  explicit ParameterStore(const core::NodeParameters& p) : p_(p) {}
+  core::NodeParameters get() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return p_;
   }
-  void set(const NodeParameters& p) {
+  void set(const core::NodeParameters& p) {
     std::lock_guard<std::mutex> lock(mutex_);
     p_ = p;
   }
 
  private:
   mutable std::mutex mutex_;
-  NodeParameters p_;
+  core::NodeParameters p_;
 };
 
 }  // namespace helix_rod

@@ -40,16 +40,16 @@ class PlanService {
  private:
   /// Where the plan starts, and the follower (the node's rules) held there.
   struct Start {
-    HeldStart held;
-    RodFollower follower;
+    core::HeldStart held;
+    core::RodFollower follower;
     std::string what;  ///< for the message
   };
   bool call(PlanTipPath::Request& req, PlanTipPath::Response& res);
   bool start(const PlanTipPath::Request& req, Start* s, std::string* error) const;
-  bool options(const PlanTipPath::Request& req, PlanOptions* o, std::string* error) const;
-  void fill(const PlanResult& r, const NodeParameters& p, const std_msgs::Header& h,
+  bool options(const PlanTipPath::Request& req, core::PlanOptions* o, std::string* error) const;
+  void fill(const core::PlanResult& r, const core::NodeParameters& p, const std_msgs::Header& h,
             PlanTipPath::Response& res) const;
-  void publishPlan(const PlanResult& r, const NodeParameters& p, const PlanTipPath::Response& res) const;
+  void publishPlan(const core::PlanResult& r, const core::NodeParameters& p, const PlanTipPath::Response& res) const;
   bool fail(const std::string& failure, const std::string& why, PlanTipPath::Response& res) const;
 
   std::string name_;

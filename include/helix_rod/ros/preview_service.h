@@ -33,18 +33,18 @@
 namespace helix_rod {
 
 /// A copy of the node's follower, taken under the node's lock.
-using FollowerCopy = std::function<RodFollower()>;
+using FollowerCopy = std::function<core::RodFollower()>;
 
 /// The poses of a Path in the base frame: each pose's frame (or the Path's when empty) through tf, checked.
-bool pathToBase(const nav_msgs::Path& path, FrameResolver& frames, std::vector<Pose>* tips, std::string* error);
+bool pathToBase(const nav_msgs::Path& path, FrameResolver& frames, std::vector<core::Pose>* tips, std::string* error);
 
 /// The request's limits: min_margin finite, max_strain >= 0 (0: none). False: @p error says why.
-bool limitsFromRequest(double min_margin, double max_strain, bool allow_self_contact, HeldRodLimits* limits,
+bool limitsFromRequest(double min_margin, double max_strain, bool allow_self_contact, core::HeldRodLimits* limits,
                        std::string* error);
 
 /// The report of a held equilibrium @p e with verdict @p v (sampled by @p sampling), with the gravity estimate.
-RodReport heldReport(const ClampedEquilibrium& e, const StabilityVerdict& v, double diameter,
-                     const SceneOptions& sampling, const GravityEstimate& gravity);
+core::RodReport heldReport(const core::ClampedEquilibrium& e, const core::StabilityVerdict& v, double diameter,
+                           const core::SceneOptions& sampling, const core::GravityEstimate& gravity);
 
 class PreviewService {
  public:
@@ -59,10 +59,10 @@ class PreviewService {
  private:
   bool call(PreviewTipPath::Request& req, PreviewTipPath::Response& res);
   /// The response's fields of @p pv.
-  void fill(const PathPreview& pv, const NodeParameters& p, const GravityEstimate& g, const std_msgs::Header& h,
-            PreviewTipPath::Response& res) const;
+  void fill(const core::PathPreview& pv, const core::NodeParameters& p, const core::GravityEstimate& g,
+            const std_msgs::Header& h, PreviewTipPath::Response& res) const;
   /// ~preview: the rods and the tip path.
-  void draw(const PathPreview& pv, const HeldRodLimits& limits, const NodeParameters& p,
+  void draw(const core::PathPreview& pv, const core::HeldRodLimits& limits, const core::NodeParameters& p,
             const std_msgs::Header& h) const;
   bool fail(const std::string& why, PreviewTipPath::Response& res) const;
 

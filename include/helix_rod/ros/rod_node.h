@@ -24,11 +24,11 @@
 #include <string>
 
 #include "helix_rod/AxialLoad.h"
+#include "helix_rod/EllipticConstants.h"
 #include "helix_rod/HelixRodConfig.h"
-#include "helix_rod/SolveRod.h"  // the generated messages before the core (helix_rod::RodParameters)
+#include "helix_rod/SolveRod.h"
 #include "helix_rod/follow/rod_follower.h"
 #include "helix_rod/manipulation/gravity.h"
-#include "helix_rod/ros/constants_topic.h"
 #include "helix_rod/ros/diagnostics.h"
 #include "helix_rod/ros/display.h"
 #include "helix_rod/ros/frame_resolver.h"
@@ -47,7 +47,7 @@ class RodNode {
 
   /// @p pnh: the private handle (the node's "~", or the nodelet's multi-threaded private handle); @p params valid
   /// (readParameters).
-  RodNode(ros::NodeHandle pnh, const NodeParameters& params);
+  RodNode(ros::NodeHandle pnh, const core::NodeParameters& params);
   ~RodNode();
   RodNode(const RodNode&) = delete;
   RodNode& operator=(const RodNode&) = delete;
@@ -57,7 +57,8 @@ class RodNode {
    * callback does (and the initial load; a timer that reads a load from tf would too). @p t0 is when the input
    * arrived (pipeline_time is measured from it). False with the reason in @p error: nothing changes.
    */
-  bool applyLoad(const Load& load, const ros::Time& stamp, std::string* error, Clock::time_point t0 = Clock::now());
+  bool applyLoad(const core::Load& load, const ros::Time& stamp, std::string* error,
+                 Clock::time_point t0 = Clock::now());
 
   /**
    * @brief A gripper's pose from tf (GripFollower) as the held tip: applyLoad of a TIP_POSE. A refused pose keeps
@@ -66,18 +67,18 @@ class RodNode {
    * has pulled the rod taut" for a tip farther than L), its label shows it; then the throttled warning and
    * /diagnostics.
    */
-  void applyGripPose(const Pose& tip, const ros::Time& stamp, const std::string& frame);
+  void applyGripPose(const core::Pose& tip, const ros::Time& stamp, const std::string& frame);
 
   /// A copy of the follower as it is now (under the node's lock): what the services ask "what if" of.
-  RodFollower followerCopy();
+  core::RodFollower followerCopy();
 
   /// Validates @p next and applies it atomically (a changed rod re-solves the current load, a changed drawing
   /// redraws). False, with the reason in @p why and nothing changed, when a value is invalid or the current load has
   /// no equilibrium on the new settings.
-  bool applyParameters(const NodeParameters& next, std::string* why);
+  bool applyParameters(const core::NodeParameters& next, std::string* why);
 
   /// The parameters in force.
-  NodeParameters parameters() const { return params_.get(); }
+  core::NodeParameters parameters() const { return params_.get(); }
 
  private:
   /// An input message: into the base frame, then applyLoad; a rejected one is reported.
@@ -87,14 +88,14 @@ class RodNode {
   template <class Message>
   ros::Subscriber subscribeInput(const std::string& topic);
   /// The outcome's configuration, tf and drawing (mutex_ held).
-  void publish(FollowOutcome&& o, const ros::Time& stamp, Clock::time_point t0);
-  void logWarning(const FollowOutcome& o) const;
+  void publish(core::FollowOutcome&& o, const ros::Time& stamp, Clock::time_point t0);
+  void logWarning(const core::FollowOutcome& o) const;
   void reject(const std::string& what);
   void reconfigureCallback(HelixRodConfig& config, uint32_t level);
   /// The last configuration again, with a refused gripper pose's status and reason (mutex_ held).
-  void publishRefusal(const FollowOutcome& o, const std::string& why, const ros::Time& stamp);
+  void publishRefusal(const core::FollowOutcome& o, const std::string& why, const ros::Time& stamp);
   /// The gravity estimate of @p p, warned about once when beyond its bound (mutex_ held).
-  void updateGravity(const NodeParameters& p);
+  void updateGravity(const core::NodeParameters& p);
 
   ros::NodeHandle pnh_;
   const std::string name_;  ///< for logs and diagnostics: the private namespace
@@ -106,10 +107,10 @@ class RodNode {
   SolveService service_;
 
   std::mutex mutex_;  ///< the follower and the order of publication; gravity_, last_config_
-  RodFollower follower_;
+  core::RodFollower follower_;
   bool have_outcome_ = false;
-  GravityEstimate gravity_;       ///< of the rod and density in force (copied into every configuration)
-  bool gravity_warned_ = false;   ///< for the rod and density in force
+  core::GravityEstimate gravity_;  ///< of the rod and density in force (copied into every configuration)
+  bool gravity_warned_ = false;    ///< for the rod and density in force
   RodConfiguration::ConstPtr last_config_;  ///< the last configuration published
   ros::Publisher config_pub_;
   PreviewService preview_;

@@ -30,11 +30,11 @@ class SolveService {
   using Clock = std::chrono::steady_clock;
   /// What one request is answered with: the node's parameters, the request's rod, the response's header.
   struct Context {
-    NodeParameters params;
+    core::NodeParameters params;
     core::RodParameters rod_parameters;
-    Rod rod;
-    RuleOptions rules;
-    GravityEstimate gravity;  ///< of the request's rod with the node's density
+    core::Rod rod;
+    core::RuleOptions rules;
+    core::GravityEstimate gravity;  ///< of the request's rod with the node's density
     std_msgs::Header header;
     Clock::time_point t0;
   };
@@ -47,7 +47,7 @@ class SolveService {
   /// CLAMPED_WRENCH, CLAMPED_POSE, BASE_WRENCH; false with the reason in res.message for INVALID_INPUT.
   bool clamped(const SolveRod::Request& req, const Context& c, SolveRod::Response& res);
   /// The configuration message of @p r, with the gravity estimate.
-  RodConfiguration configuration(RodReport r, const Context& c) const;
+  RodConfiguration configuration(core::RodReport r, const Context& c) const;
   /// success false with @p why (the call itself succeeds).
   bool fail(const std::string& why, const std_msgs::Header& header, SolveRod::Response& res) const;
 

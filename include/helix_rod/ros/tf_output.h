@@ -21,16 +21,16 @@ namespace helix_rod {
 
 class TfOutput {
  public:
-  TfOutput(ros::NodeHandle& nh, const NodeParameters& p);
+  TfOutput(ros::NodeHandle& nh, const core::NodeParameters& p);
   ~TfOutput();
   TfOutput(const TfOutput&) = delete;
   TfOutput& operator=(const TfOutput&) = delete;
 
   /// The frames' names, publish_tf and tf_rate (the re-broadcast timer follows them).
-  void configure(const NodeParameters& p);
+  void configure(const core::NodeParameters& p);
   /// A new solution's frames at @p stamp: kept, and with publish_tf made ready to send now if due, else held back.
   /// Called in the order of the solutions (under the caller's lock); nothing is sent here.
-  void update(const Pose& tip, const Pose& axis, const ros::Time& stamp);
+  void update(const core::Pose& tip, const core::Pose& axis, const ros::Time& stamp);
   /// The kept frames again at @p stamp (renamed, or publish_tf switched on), if there are any and publish_tf.
   void refresh(const ros::Time& stamp);
   /// Sends what is ready and arms the one-shot flush for a held-back update (not under the caller's lock).
@@ -58,7 +58,7 @@ class TfOutput {
   double rate_ = 0.0;        ///< tf_rate in force (the periodic timer's)
   bool timer_set_ = false;   ///< the periodic timer has had its period set
   bool have_ = false;        ///< tip_ and axis_ are a solution's
-  Pose tip_, axis_;
+  core::Pose tip_, axis_;
   std::vector<geometry_msgs::TransformStamped> transforms_;
   std::vector<geometry_msgs::TransformStamped> ready_;  ///< due to be sent once mutex_ is released
   ros::WallTime last_send_;

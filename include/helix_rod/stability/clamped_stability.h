@@ -20,7 +20,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// The boundary problem a clamped request poses: CLAMPED_POSE (@p held_tip = true) -> BOTH_CLAMPED, CLAMPED_WRENCH
 /// (false) -> CANTILEVER.
@@ -151,4 +151,4 @@ struct SettledRod {
  */
 SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarget& target, bool was_stable = false);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -9,7 +9,7 @@
 #include "helix_rod/equilibria/elliptic.h"
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// The exact state of @p curve at any s (evaluateAt): D = [d1 d2 d3] from its material frame, n = F e_z, m(s).
 StateEvaluator ellipticEvaluator(const EllipticCurve& curve);
@@ -18,4 +18,4 @@ StateEvaluator ellipticEvaluator(const EllipticCurve& curve);
 StabilityVerdict ellipticStability(const Rod& rod, const EllipticCurve& curve,
                                    const StabilityOptions& opt = StabilityOptions());
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

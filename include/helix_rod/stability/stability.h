@@ -40,7 +40,7 @@
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/equilibria/state.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 /// Same numbering as RodConfiguration.msg (STABILITY_UNKNOWN = 0, STABILITY_STABLE = 1, STABILITY_UNSTABLE = 2).
 enum class Stability : std::uint8_t {
@@ -198,4 +198,4 @@ StateEvaluator helixEvaluator(const HelixBranch& branch);
 /// Empty if @p st is a valid state (finite, D orthonormal and right-handed to 1e-9), else why not.
 std::string stateError(const CosseratState& st);
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

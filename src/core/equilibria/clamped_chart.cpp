@@ -8,7 +8,7 @@
 
 #include "clamped_impl.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -223,4 +223,4 @@ std::size_t clampedSampleCount(const ClampedRod& c, double tolerance, std::size_
   return std::max(min_samples, static_cast<std::size_t>(n));
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -12,7 +12,7 @@
 
 #include "elliptic_impl.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace detail {
 
 /// The base of an ELLIPTIC chart: the orbit's base point in its accurate forms, the axis k = n/|n|, the base tangent's
@@ -99,4 +99,4 @@ void chartPose(const Cv& cv, const P& base, const P& q, const Q4<T>& to_base, co
 
 }  // namespace
 }  // namespace detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -14,7 +14,7 @@
 #include "dual.h"
 #include "elliptic_impl.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace detail {
 
 namespace {
@@ -383,4 +383,4 @@ Eigen::Matrix3d clampedTipMomentJacobian(const ClampedRod& c) {
   return Eigen::Matrix3d::Identity() + stability_detail::hat(c.base_force) * J.block<3, 3>(0, 3);
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -6,7 +6,7 @@
 
 #include "helix_rod/equilibria/clamped.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace detail {
 
 /**
@@ -32,4 +32,4 @@ double chartRegularity(const ClampedRod& c);
 constexpr double kChartRegular = 1e-6;
 
 }  // namespace detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

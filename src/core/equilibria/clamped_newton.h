@@ -6,7 +6,7 @@
 
 #include "helix_rod/equilibria/clamped.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace clamped_internal {
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
@@ -32,4 +32,4 @@ ClampedEquilibrium wrenchEquilibrium(const Rod& rod, const Vec3& F, const Vec3& 
                                      long* evals);
 
 }  // namespace clamped_internal
-}  // namespace helix_rod
+}  // namespace helix_rod::core

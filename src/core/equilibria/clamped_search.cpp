@@ -26,7 +26,7 @@
 #include "helix_rod/geometry/kd_tree.h"
 #include "helix_rod/stability/clamped_stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -854,4 +854,4 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   return res;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -13,7 +13,7 @@
 
 #include "clamped_jacobian.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 ClampedEquilibrium clampedEquilibrium(const ClampedRod& c) {
   ClampedEquilibrium e;
@@ -1074,7 +1074,7 @@ ClampedEquilibrium equilibriumAt(const PathProblem<N>& P, const VecN<N>& x, Resi
 
 }  // namespace
 
-Vec3 rotationVector(const Quat& q) { return helix_rod::rotationVector(q); }
+Vec3 rotationVector(const Quat& q) { return core::rotationVector(q); }
 
 bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int max_it, long* evals) {
   const PoseProblem P = fixedPose(rod, tip, symmetric);
@@ -1109,4 +1109,4 @@ ClampedEquilibrium wrenchEquilibrium(const Rod& rod, const Vec3& F, const Vec3& 
 
 }  // namespace clamped_internal
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -4,7 +4,7 @@
 
 #include "helix_rod/util.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 void clampedAxis(const ClampedRod& c, Vec3* point, Vec3* direction) {
   const Vec3& n = c.base_force;
@@ -77,4 +77,4 @@ ClampedSummary clampedSummary(const ClampedEquilibrium& e, const std::vector<Cen
   return out;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

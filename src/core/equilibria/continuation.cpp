@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -142,4 +142,4 @@ ContinuationResult followBranch(const Rod& rod, const HelixBranch& previous, con
   return res;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -10,7 +10,7 @@
 
 #include <cmath>
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace detail {
 
 template <int N>
@@ -177,24 +177,24 @@ template <class T> inline T vmax(const T& a, const T& b) { return a < b ? b : a;
 template <class T> inline T vmin(const T& a, const T& b) { return b < a ? b : a; }
 
 }  // namespace detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core
 
 namespace Eigen {
 template <int N>
-struct NumTraits<helix_rod::detail::Dual<N>> : NumTraits<double> {
-  using Real = helix_rod::detail::Dual<N>;
-  using NonInteger = helix_rod::detail::Dual<N>;
-  using Nested = helix_rod::detail::Dual<N>;
-  using Literal = helix_rod::detail::Dual<N>;
+struct NumTraits<helix_rod::core::detail::Dual<N>> : NumTraits<double> {
+  using Real = helix_rod::core::detail::Dual<N>;
+  using NonInteger = helix_rod::core::detail::Dual<N>;
+  using Nested = helix_rod::core::detail::Dual<N>;
+  using Literal = helix_rod::core::detail::Dual<N>;
   enum { IsComplex = 0, IsInteger = 0, IsSigned = 1, RequireInitialization = 1, ReadCost = 1, AddCost = N + 1,
          MulCost = 2 * N + 1 };
 };
 template <int N, typename BinOp>
-struct ScalarBinaryOpTraits<helix_rod::detail::Dual<N>, double, BinOp> {
-  using ReturnType = helix_rod::detail::Dual<N>;
+struct ScalarBinaryOpTraits<helix_rod::core::detail::Dual<N>, double, BinOp> {
+  using ReturnType = helix_rod::core::detail::Dual<N>;
 };
 template <int N, typename BinOp>
-struct ScalarBinaryOpTraits<double, helix_rod::detail::Dual<N>, BinOp> {
-  using ReturnType = helix_rod::detail::Dual<N>;
+struct ScalarBinaryOpTraits<double, helix_rod::core::detail::Dual<N>, BinOp> {
+  using ReturnType = helix_rod::core::detail::Dual<N>;
 };
 }  // namespace Eigen

@@ -12,7 +12,7 @@
 #include <limits>
 #include <sstream>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -579,4 +579,4 @@ EllipticConfiguration solveConstants(const Stiffness& k, double L, const Ellipti
   return out;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -19,7 +19,7 @@
 #include "dual.h"
 #include "helix_rod/equilibria/elliptic.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace detail {
 
 constexpr double kEllPi = 3.14159265358979323846;
@@ -860,4 +860,4 @@ EllipticThrough prepareThrough(const Stiffness& k, const EllipticBasePoint& b, A
                                bool roots_only = false);
 
 }  // namespace detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -264,4 +264,4 @@ double elasticEnergy(const EllipticConfiguration& cf) {
   return std::max(0.0, bend) + 0.5 * C * c.twist_rate * c.twist_rate * L;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -8,7 +8,7 @@
 #include <cstring>
 #include <limits>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -1282,4 +1282,4 @@ Eigen::Matrix3d frameAt(const HelixBranch& b, double s) {
   return frameOf(b.axis_direction, b.e_rho_tip, b.e_psi_tip, b.sin_beta, b.cos_beta, b.omega * (s - b.length));
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <limits>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -742,4 +742,4 @@ SteepestDescentResult steepestDescentGeometry(const Rod& rod, double radius, dou
   return res;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -8,7 +8,7 @@
 #include "helix_rod/stability/elliptic_stability.h"
 #include "helix_rod/util.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 int freshBranch(const Rod& rod, const Solution& sol, const RuleOptions& opt, std::vector<StabilityVerdict>* verdicts) {
   if (!opt.prefers()) return selectBranch(sol, nullptr);
@@ -198,4 +198,4 @@ ClampedAnswer answerClamped(const Rod& rod, double diameter, ClampedSolution sol
   return out;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -6,7 +6,7 @@
 #include "helix_rod/equilibria/clamped_summary.h"
 #include "helix_rod/util.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -139,4 +139,4 @@ void applyVerdict(const StabilityVerdict& v, RodReport* r) {
   r->stability_note = v.note;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -9,7 +9,7 @@
 #include "helix_rod/stability/clamped_stability.h"
 #include "helix_rod/util.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -392,4 +392,4 @@ FollowOutcome RodFollower::constantsOutcome(const core::EllipticConstants& c) co
   return out;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -164,4 +164,4 @@ void buildTube(const std::vector<CenterlineSample>& samples, double radius, int 
   }
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

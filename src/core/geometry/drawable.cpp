@@ -5,7 +5,7 @@
 
 #include "helix_rod/equilibria/general.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 double DrawableShape::straightnessDeviation() const {
   if (straight()) return 0.0;
@@ -46,11 +46,11 @@ double HelixShape::straightnessDeviation() const {
 void HelixShape::sample(std::size_t n, std::vector<CenterlineSample>* out) const { sampleCenterline(b_, n, out); }
 
 EllipticShape::EllipticShape(const EllipticCurve& curve, double length)
-    : curve_(curve), length_(length), kappa_max_(curve.ok ? helix_rod::maxCurvature(curve) : 0.0) {}
+    : curve_(curve), length_(length), kappa_max_(curve.ok ? core::maxCurvature(curve) : 0.0) {}
 
 Pose EllipticShape::poseAt(double s) const {
   const EllipticPoint p = evaluateAt(curve_, s);
   return Pose{p.position, p.orientation};
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -2,7 +2,7 @@
 
 #include "helix_rod/equilibria/clamped_summary.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 Pose axisFrame(const Vec3& origin, const Vec3& z, const Vec3& x) {
   Eigen::Matrix3d R;
@@ -33,4 +33,4 @@ Pose clampedAxisFrame(const ClampedEquilibrium& e) {
   return axisFrame(rc, k, x);
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

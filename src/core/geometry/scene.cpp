@@ -8,7 +8,7 @@
 
 #include <Eigen/Geometry>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -88,4 +88,4 @@ std::size_t pathSamples(const DrawableShape& shape, const SceneOptions& opt) {
   return plan.cylinder ? std::max<std::size_t>(opt.min_samples, 2) : plan.samples;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 double shapeChange(const HelixBranch& a, const HelixBranch& b) {
   const Vec3 ta = a.tip_pose.orientation * Vec3::UnitX(), tb = b.tip_pose.orientation * Vec3::UnitX();
@@ -23,4 +23,4 @@ double shapeChange(const ClampedEquilibrium& a, const ClampedEquilibrium& b) {
   return std::max({worst, L * (ta - tb).norm(), L * (na - nb).norm()});
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -12,7 +12,7 @@
 
 #include "helix_rod/stability/clamped_stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -413,4 +413,4 @@ double HeldRodChecker::detWalk(const ChartPoint& a, const ChartPoint& b, double 
   return 2.0;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

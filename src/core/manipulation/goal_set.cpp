@@ -1,7 +1,7 @@
 // The goal set of a gripper plan (goal_set.h).
 #include "helix_rod/manipulation/goal_set.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 std::vector<ClampedEquilibrium> heldEquilibriaAt(const Rod& rod, const Pose& tip) {
   ClampedOptions co;
@@ -15,4 +15,4 @@ std::vector<ClampedEquilibrium> heldEquilibriaAt(const Rod& rod, const Pose& tip
   return out;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

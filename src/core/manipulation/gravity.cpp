@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 GravityEstimate gravityEstimate(const core::RodParameters& rod, double density, double g, double bound) {
   GravityEstimate out;
@@ -45,4 +45,4 @@ void applyGravity(const GravityEstimate& g, RodReport* r) {
   r->gravity_sag = !g.given ? 0.0 : r->boundary == Boundary::BOTH_CLAMPED ? g.sag_held : g.sag_cantilever;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

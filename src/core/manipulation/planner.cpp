@@ -25,7 +25,7 @@
 
 #include "helix_rod/manipulation/goal_set.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 namespace ob = ompl::base;
@@ -406,4 +406,4 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
   return out;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

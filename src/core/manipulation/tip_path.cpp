@@ -9,7 +9,7 @@
 #include "helix_rod/follow/answers.h"
 #include "helix_rod/params/node_parameters.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace {
 
 std::string num(double v) {
@@ -195,4 +195,4 @@ PathPreview previewTipPath(const core::RodParameters& params, const HeldStart& s
   return previewTipPath(heldFollower(params, start), tips, limits);
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <sstream>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -114,4 +114,4 @@ FollowerOptions followerOptions(const NodeParameters& p) {
   return o;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

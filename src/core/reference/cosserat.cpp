@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -135,4 +135,4 @@ CosseratState tipState(const HelixBranch& b) {
   return st;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -12,7 +12,7 @@
 #include <functional>
 #include <random>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -485,12 +485,12 @@ DiscreteRod discreteRodFor(const Rod& rod, const HelixBranch& b, std::size_t seg
   return dr;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core
 
 // ----------------------------------------------------------------------------------------------------------------
 // Second variation of discretised equilibria (the independent check of stability/stability.h)
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -870,4 +870,4 @@ HeldDiscreteRod heldDiscreteRodFrom(const Stiffness& k, double length, const std
   return dr;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <random>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -88,4 +88,4 @@ MultistartResult multistartClampedWrench(const Rod& rod, const Vec3& force, cons
   });
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <functional>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -167,4 +167,4 @@ ShootingResult shootClampedPose(const Rod& rod, const Pose& tip, const Vec3& n_g
   return solve<6>(f, x0, opt, unscale);
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -9,7 +9,7 @@
 
 #include "integrated.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 namespace {
@@ -313,4 +313,4 @@ bool sampleChartMode(const ClampedJacobian& J, const ClampedRod& c, bool cantile
 }
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -10,7 +10,7 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "jacobi.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 /// Both ends clamped, from the base: the six fields of J(s), columns the unit base-wrench variations. @p spacing
@@ -28,4 +28,4 @@ bool sampleChartMode(const ClampedJacobian& J, const ClampedRod& c, bool cantile
                      std::vector<Vec3>* dr, std::vector<Vec3>* dphi);
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -12,7 +12,7 @@
 
 #include "verdict.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
@@ -607,4 +607,4 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
   return out;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -10,7 +10,7 @@
 #include <complex>
 #include <limits>
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 namespace {
@@ -369,4 +369,4 @@ void sampleConstantMode(const Coefficients& q, double c, const Vec3& Omega, bool
 }
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -6,7 +6,7 @@
 
 #include "jacobi.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 /// @p spacing scales the sample spacing (1: h = min(1/4, 1/|A|_inf)); @p horizon: scaled length scanned.
@@ -29,4 +29,4 @@ void sampleConstantMode(const Coefficients& q, double c, const Vec3& Omega, bool
                         std::vector<double>* s, std::vector<Vec3>* dr, std::vector<Vec3>* dphi);
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

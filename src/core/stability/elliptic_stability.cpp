@@ -1,6 +1,6 @@
 #include "helix_rod/stability/elliptic_stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 StateEvaluator ellipticEvaluator(const EllipticCurve& curve) {
   return [curve](double s) {
@@ -22,4 +22,4 @@ StabilityVerdict ellipticStability(const Rod& rod, const EllipticCurve& curve, c
   return bothClampedStability(rod, state(0.0), opt, state);
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -11,7 +11,7 @@
 #include <array>
 #include <cmath>
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 namespace {
@@ -441,4 +441,4 @@ bool sampleIntegratedMode(const IntegrationSetup& su, const Coefficients& q0, co
 }
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

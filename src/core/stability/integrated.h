@@ -7,7 +7,7 @@
 
 #include "jacobi.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 /// What the integrated path needs besides the coefficients: scales and the optional exact state.
@@ -41,4 +41,4 @@ bool sampleIntegratedMode(const IntegrationSetup& su, const Coefficients& q0, co
                           std::vector<Vec3>* dphi);
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

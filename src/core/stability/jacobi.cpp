@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 namespace {
@@ -210,4 +210,4 @@ bool RootScanner::add(double x, double g, double dg) {
 }
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

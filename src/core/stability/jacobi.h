@@ -11,7 +11,7 @@
 
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 // Scaled variables: length L, force A/L^2, moment A/L. Then A = 1 and C = c = C/A; every equation is homogeneous,
@@ -154,4 +154,4 @@ inline bool completeScan(ScanOutcome* out, const RootScanner& scanner, bool foun
 }
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -11,7 +11,7 @@
 #include "integrated.h"
 #include "verdict.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 using stability_detail::Coefficients;
 using stability_detail::ScanOutcome;
@@ -323,4 +323,4 @@ StabilityVerdict helixStability(const Rod& rod, const HelixBranch& branch, const
   return stability_detail::stabilityOf(rod, helixBaseState(branch), boundary, opt, StateEvaluator(), &omega, nullptr);
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -5,7 +5,7 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/stability/stability.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 namespace stability_detail {
 
 /**
@@ -19,4 +19,4 @@ StabilityVerdict stabilityOf(const Rod& rod, const CosseratState& base, Stabilit
                              const ClampedRod* chart);
 
 }  // namespace stability_detail
-}  // namespace helix_rod
+}  // namespace helix_rod::core
