@@ -16,11 +16,10 @@
 
 #include "helix_rod/reference/cosserat.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/util.h"
 
 namespace helix_rod::core {
 namespace bench {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // --------------------------------------------------------------------------------------------------------------
 // Load cases
@@ -248,7 +247,7 @@ Timing medianTime(Fn&& f, double budget, int min_samples = 5, int max_samples = 
   Timing t;
   auto t0 = clk::now();
   doNotOptimize(f());
-  const double first = std::max(1e-9, std::chrono::duration<double>(clk::now() - t0).count());
+  const double first = std::max(1e-9, secondsSince(t0));
   t.batch = static_cast<int>(std::clamp(std::ceil(20e-6 / first), 1.0, 1e6));
   const double per_sample = first * t.batch;
   const int n = static_cast<int>(std::clamp(std::floor(budget / per_sample), double(min_samples), double(max_samples)));
@@ -258,7 +257,7 @@ Timing medianTime(Fn&& f, double budget, int min_samples = 5, int max_samples = 
     t0 = clk::now();
     double acc = 0.0;
     for (int j = 0; j < t.batch; ++j) acc += f();
-    v.push_back(std::chrono::duration<double>(clk::now() - t0).count() / t.batch);
+    v.push_back(secondsSince(t0) / t.batch);
     doNotOptimize(acc);
   }
   std::nth_element(v.begin(), v.begin() + n / 2, v.end());

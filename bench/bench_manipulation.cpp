@@ -23,14 +23,13 @@
 #include "helix_rod/manipulation/goal_set.h"
 #include "helix_rod/manipulation/planner.h"
 #include "helix_rod/stability/clamped_stability.h"
+#include "helix_rod/util.h"
 
 namespace {
 
 using namespace helix_rod::core;
 namespace core = helix_rod::core;  // core::RodParameters, as the node writes it
 using Clock = std::chrono::steady_clock;
-
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::string loadAverage() {
   std::ifstream f("/proc/loadavg");
@@ -151,21 +150,21 @@ Costs checkCosts(int n, std::uint32_t seed) {
     const ChartCheck c = randomValid(checker, &g, [](const Pose&) { return true; });
     Clock::time_point t0 = Clock::now();
     const ChartCheck again = checker.check(c.x);
-    state.push_back(since(t0));
+    state.push_back(secondsSince(t0));
     t0 = Clock::now();
     const ClampedRod cr = chartRod(rod, c.x);
     const ClampedEquilibrium e = clampedEquilibrium(cr);
-    chart.push_back(since(t0));
+    chart.push_back(secondsSince(t0));
     t0 = Clock::now();
     (void)heldSelfContact(cr, p.diameter);
-    contact.push_back(since(t0));
+    contact.push_back(secondsSince(t0));
     t0 = Clock::now();
     (void)bothEndsVerdict(rod, e);
-    verdict.push_back(since(t0));
+    verdict.push_back(secondsSince(t0));
     ChartJacobian J;
     t0 = Clock::now();
     (void)tipJacobian(rod, c.x, &J);
-    jac.push_back(since(t0));
+    jac.push_back(secondsSince(t0));
     (void)again;
   }
   Costs out;
@@ -216,7 +215,7 @@ std::string segmentSoundness(int n, std::uint32_t seed) {
       }
       const Clock::time_point t0 = Clock::now();
       const SegmentCheck s = checker.checkSegment(a.x, b);
-      seconds += since(t0);
+      seconds += secondsSince(t0);
       crossing += unstable;
       if (s.valid) {
         ++accepted;

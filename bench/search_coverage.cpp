@@ -15,6 +15,8 @@
 
 #include "search_reference.h"
 
+#include "helix_rod/util.h"
+
 using namespace helix_rod::core;
 using namespace helix_rod::core::search_reference;
 
@@ -107,7 +109,7 @@ int main(int argc, char** argv) {
   const Rod rod = steelRod();
   const auto tb = std::chrono::steady_clock::now();
   const ClampedAtlasInfo info = clampedAtlasInfo(rod);
-  const double build = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+  const double build = secondsSince(tb);
   std::ostringstream md;
   md << "Atlas (nu = 0.3, C/A = " << info.torsion_ratio << "): built in " << build << " s (" << info.evaluations
      << " chart evaluations; " << info.lattice_nodes << " lattice nodes, " << info.held_nodes << " held-stable, "

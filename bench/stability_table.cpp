@@ -14,6 +14,8 @@
 
 #include "stability_regimes.h"
 
+#include "helix_rod/util.h"
+
 using namespace helix_rod::core::stability;
 
 namespace {
@@ -125,7 +127,7 @@ int main(int argc, char** argv) {
        << " |\n";
     std::fprintf(stderr, "%-40s %ld cases, %ld failures\n", st.name.c_str(), st.cases, st.failures);
   }
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double secs = helix_rod::core::secondsSince(t0);
   md << "\n" << (all_ok ? "Every case met every criterion" : "SOME CASES FAILED (see the table)") << " (" << scale
      << "x the CI sizes, " << sci(secs) << " s).\n\n";
   md << "Continuity column: F -> 0: worst (tip/L, u3 C/|M|) distance of the pure couple's straight rods to the "

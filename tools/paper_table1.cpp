@@ -19,13 +19,13 @@
 
 #include "helix_rod/equilibria/general.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/util.h"
 
 using namespace helix_rod::core;
 namespace core = helix_rod::core;  // core::RodParameters, as the node writes it
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kF = 47.5, kT = 9.5e-3;
 
 core::RodParameters paperRod() {

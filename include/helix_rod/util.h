@@ -1,10 +1,7 @@
 /**
  * @file util.h
- * @brief Small helpers shared by the follower, the node and (later) the rest of the core: pi, a number and a
- *        vector as text, the seconds since a time point. ROS-free.
- *
- * Include it from source files only: core files that still define their own kPi or num() in an anonymous
- * namespace would see two of each.
+ * @brief Small helpers shared by the whole core, the node, the tests and the benchmarks: pi, a number and a vector
+ *        as text, the seconds since a time point. Their one home: nothing else defines its own. ROS-free.
  */
 #pragma once
 
@@ -17,8 +14,8 @@ namespace helix_rod::core {
 
 constexpr double kPi = 3.14159265358979323846;
 
-/// @p v with 6 significant digits (as printf's %g).
-std::string num(double v);
+/// @p v with @p digits significant digits (as printf's %.<digits>g; %g by default).
+std::string num(double v, int digits = 6);
 
 /// "(x, y, z)", each with num().
 std::string vecText(const Vec3& v);

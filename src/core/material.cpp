@@ -3,10 +3,11 @@
 #include <cmath>
 #include <sstream>
 
+#include "helix_rod/util.h"
+
 namespace helix_rod::core {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 std::string bad(const char* name, double value, const char* range) {
   std::ostringstream os;

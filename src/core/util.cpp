@@ -4,9 +4,9 @@
 
 namespace helix_rod::core {
 
-std::string num(double v) {
+std::string num(double v, int digits) {
   std::ostringstream os;
-  os.precision(6);
+  os.precision(digits);
   os << v;
   return os.str();
 }

@@ -17,11 +17,10 @@
 #include "helix_rod/reference/discrete_rod.h"
 #include "helix_rod/reference/multistart.h"
 #include "helix_rod/stability/clamped_stability.h"
+#include "helix_rod/util.h"
 
 namespace helix_rod::core {
 namespace search_reference {
-
-constexpr double kPi = 3.14159265358979323846;
 
 /// The steel rod: E = 200 GPa, nu = 0.3, d = 2 mm, L = 0.5 m.
 inline Rod steelRod() {
@@ -182,7 +181,7 @@ inline Coverage compare(const Rod& rod, const Target& t, int starts, bool hessia
   };
   const auto t0 = std::chrono::steady_clock::now();
   const ClampedSolution sol = t.held ? solveClampedPose(rod, tip) : solveClampedWrench(rod, F, M);
-  c.product_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  c.product_seconds = secondsSince(t0);
   c.product_message = sol.message;
   std::vector<const ClampedEquilibrium*> product;
   if (sol.ok()) product.push_back(&sol.selected);
@@ -201,7 +200,7 @@ inline Coverage compare(const Rod& rod, const Target& t, int starts, bool hessia
   mo.symmetric = symmetric;
   const auto t1 = std::chrono::steady_clock::now();
   const MultistartResult ref = t.held ? multistartClampedPose(rod, tip, mo) : multistartClampedWrench(rod, F, M, mo);
-  c.reference_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  c.reference_seconds = secondsSince(t1);
   c.reference = static_cast<int>(ref.solutions.size());
   for (const ShootingResult& r : ref.solutions) {
     const Eigen::Matrix<double, 6, 1> x = scaled(r.base_force, r.base_moment);

@@ -12,13 +12,12 @@
 #include "clamped_testing.h"
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/util.h"
 
 using namespace helix_rod::core;
 using namespace helix_rod::core::testing;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 struct Case {
   std::string name;

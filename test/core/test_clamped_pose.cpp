@@ -9,13 +9,12 @@
 
 #include "clamped_testing.h"
 #include "helix_rod/equilibria/clamped.h"
+#include "helix_rod/util.h"
 
 using namespace helix_rod::core;
 using namespace helix_rod::core::testing;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 /// A tip pose from a position in units of L and a rotation vector [rad].
 Pose tipPose(const Rod& rod, const Vec3& r, const Vec3& rv) {

@@ -13,13 +13,12 @@
 #include "clamped_testing.h"
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/util.h"
 
 using namespace helix_rod::core;
 using namespace helix_rod::core::testing;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 /// The classical large-deflection cantilever (Bisshopp & Drucker 1945): clamped along +x at the origin, a dead
 /// tip force P perpendicular to the clamp (along -y), no tip moment. With alpha = sqrt(P L^2/A), the modulus k

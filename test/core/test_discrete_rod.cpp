@@ -8,11 +8,10 @@
 
 #include "helix_rod/reference/discrete_rod.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/util.h"
 
 namespace helix_rod::core {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 /// The tip wrench of a helix with given tangent-axis angle theta (cos(theta) = c), rotation rate w = chi sin/R,
 /// axial force F and twist moment M3: from (2) M_par = A w + F cos/w, then solveWrench on that wrench.

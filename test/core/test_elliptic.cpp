@@ -17,14 +17,13 @@
 #include "helix_rod/reference/cosserat.h"
 #include "helix_rod/equilibria/elliptic.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/util.h"
 #include "elliptic_designs.h"
 
 using namespace helix_rod::core;
 using namespace helix_rod::core::testing;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // ---------------------------------------------------------------------------------------------------------
 // (i) The paper's equations (1), divided by A: with u3 = psi_E' + phi' cos(theta) = m A/C (third equation),

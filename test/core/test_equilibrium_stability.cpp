@@ -10,12 +10,11 @@
 #include <vector>
 
 #include "helix_rod/stability/stability.h"
+#include "helix_rod/util.h"
 #include "stability_test_util.h"
 
 namespace helix_rod::core {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 using stability_test::paperRod;
 using stability_test::straight;

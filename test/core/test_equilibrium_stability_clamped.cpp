@@ -11,11 +11,10 @@
 
 #include "helix_rod/reference/discrete_rod.h"
 #include "helix_rod/stability/clamped_stability.h"
+#include "helix_rod/util.h"
 
 namespace helix_rod::core {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 Rod paperRod(double L = 0.04) {
   RodParameters p;

@@ -13,13 +13,12 @@
 #include "helix_rod/equilibria/elliptic.h"
 #include "helix_rod/equilibria/general.h"
 #include "helix_rod/equilibria/helix.h"
+#include "helix_rod/util.h"
 
 using namespace helix_rod::core;
 using namespace helix_rod::core::testing;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 SelfContact bruteForce(const HelixBranch& b, double d, std::size_t n) {
   std::vector<double> s(n);

@@ -17,13 +17,13 @@
 #include "helix_rod/reference/cosserat.h"
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/material.h"
+#include "helix_rod/util.h"
 
 namespace {
 
 using namespace helix_rod::core;
 using LD = long double;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr LD kPiL = 3.141592653589793238462643383279502884L;
 
 // ---------------------------------------------------------------------------------------------------------

@@ -11,14 +11,13 @@
 
 #include "helix_rod/manipulation/chart_validity.h"
 #include "helix_rod/stability/clamped_stability.h"
+#include "helix_rod/util.h"
 #include "manipulation_testing.h"
 
 namespace helix_rod::core {
 namespace {
 
 using manipulation_testing::steelRod;
-
-constexpr double kPi = 3.14159265358979323846;
 
 /// The issue's goal equilibrium at (0.8, 0.1, 0) L (stable, margin 0.0034), as a chart point.
 ChartPoint issueGoal() {

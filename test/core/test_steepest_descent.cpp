@@ -16,12 +16,12 @@
 #include "helix_rod/equilibria/elliptic.h"
 #include "helix_rod/equilibria/helix.h"
 #include "helix_rod/equilibria/steepest_descent.h"
+#include "helix_rod/util.h"
 
 namespace {
 
 using namespace helix_rod::core;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kTol = 1e-9;
 
 RodParameters rodParams(double E, double nu, double d, double L) {

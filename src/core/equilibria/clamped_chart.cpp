@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "helix_rod/equilibria/clamped.h"
+#include "helix_rod/util.h"
 
 #include "clamped_impl.h"
 
@@ -12,7 +13,6 @@ namespace helix_rod::core {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kMaxForce = 1e10;   // |n| L^2/A
 constexpr double kMaxMoment = 1e8;   // |m(0)| L/A
 

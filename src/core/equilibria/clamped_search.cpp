@@ -25,6 +25,7 @@
 #include "clamped_newton.h"
 #include "helix_rod/geometry/kd_tree.h"
 #include "helix_rod/stability/clamped_stability.h"
+#include "helix_rod/util.h"
 
 namespace helix_rod::core {
 
@@ -32,8 +33,6 @@ namespace {
 
 using clamped_internal::Vec6;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
-
-constexpr double kPi = 3.14159265358979323846;
 
 // The lattices of the flood fills (slice n.z = 0, n.y >= 0; scaled units A = L = 1): held tip, coarse; dead load,
 // fine (its stable set is small).
@@ -47,10 +46,6 @@ constexpr double kDeadForceScale = 2.0;
 // Two starts (or a start and a solution) closer than this (force / 8 and moment, scaled) share a basin.
 constexpr double kBasinRadius = 0.75;
 constexpr double kWrenchBasinRadius = 0.3;
-
-double seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 using clamped_internal::rotationVector;
 
@@ -631,7 +626,7 @@ std::shared_ptr<Atlas> buildAtlas(double ratio) {
     info.bytes += atlas->held_tree[g].bytes() + atlas->dead_tree[g].bytes() +
                   (atlas->held_angle[g].capacity() + atlas->dead_angle[g].capacity()) * sizeof(float);
   info.evaluations = evals;
-  info.build_seconds = seconds(t0);
+  info.build_seconds = secondsSince(t0);
   return atlas;
 }
 
@@ -779,7 +774,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
     ClampedEquilibrium e = clamped_internal::poseEquilibrium(rod, target, res.symmetric, x, &res.evaluations);
     if (e.ok()) res.equilibria.push_back(std::move(e));
   }
-  res.seconds = seconds(t0);
+  res.seconds = secondsSince(t0);
   return res;
 }
 
@@ -850,7 +845,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
         clamped_internal::wrenchEquilibrium(rod, force, torque, res.symmetric, x, &res.evaluations);
     if (e.ok()) res.equilibria.push_back(std::move(e));
   }
-  res.seconds = seconds(t0);
+  res.seconds = secondsSince(t0);
   return res;
 }
 

@@ -10,6 +10,7 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "clamped_newton.h"
 #include "helix_rod/equilibria/clamped_search.h"
+#include "helix_rod/util.h"
 
 #include "clamped_jacobian.h"
 
@@ -33,20 +34,12 @@ ClampedEquilibrium clampedEquilibrium(const ClampedRod& c) {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 template <int N>
 using VecN = Eigen::Matrix<double, N, 1>;
 template <int N>
 using MatN = Eigen::Matrix<double, N, N>;
-
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(4);
-  os << v;
-  return os.str();
-}
 
 /// Rotation vector of a unit quaternion (shortest, continuous at identity) [rad].
 Vec3 rotationVector(const Quat& q0) {
@@ -410,7 +403,7 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
   int total = 0;
   while (t < 1.0) {
     if (++total > opt.max_steps) {
-      out.why = "continuation step limit (" + std::to_string(opt.max_steps) + ") reached at t = " + num(t);
+      out.why = "continuation step limit (" + std::to_string(opt.max_steps) + ") reached at t = " + num(t, 4);
       break;
     }
     h = std::min(h, 1.0 - t);
@@ -469,7 +462,7 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
         if (s != det_sign) {
           if (smooth && h < 0.05) {
             out.note += (out.note.empty() ? "" : "; ") + std::string("passed a singular Jacobian (bifurcation) near t = ") +
-                        num(0.5 * (t + tn));
+                        num(0.5 * (t + tn), 4);
             det_sign = s;
           } else {
             ok = false;
@@ -488,8 +481,8 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
       ++out.rejected;
       h *= 0.25;
       if (h < opt.min_step) {
-        out.why = "the continuation cannot get past t = " + num(t) +
-                  " (steps below " + num(opt.min_step) + " fail: the path reaches a fold, a limit point where the "
+        out.why = "the continuation cannot get past t = " + num(t, 4) +
+                  " (steps below " + num(opt.min_step, 4) + " fail: the path reaches a fold, a limit point where the "
                   "quasi-statically loaded rod snaps)";
         break;
       }
@@ -591,10 +584,6 @@ ClampedSolution invalid(const std::string& why) {
   return s;
 }
 
-double seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // ------------------------------------------------------------------------------------------------------------
 // CLAMPED_WRENCH
 // ------------------------------------------------------------------------------------------------------------
@@ -606,7 +595,7 @@ std::string checkWrenchInput(const Rod& rod, const Vec3& F, const Vec3& M) {
   const double A = rod.stiffness.A, L = rod.length;
   if (!(F.norm() * L * L / A <= 1e8 && M.norm() * L / A <= 1e6))
     return "tip load beyond the supported range (|F| L^2/A <= 1e8, |M| L/A <= 1e6): |F| L^2/A = " +
-           num(F.norm() * L * L / A) + ", |M| L/A = " + num(M.norm() * L / A);
+           num(F.norm() * L * L / A, 4) + ", |M| L/A = " + num(M.norm() * L / A, 4);
   return "";
 }
 
@@ -674,12 +663,12 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
     Vec3 Ft, Mt;
     P.load(path.t_reached, &Ft, &Mt);
     stopped<3>(P, path, wrenchResidual(path.end.chart, Ft, Mt), &sol);
-    sol.last.message = "the last equilibrium on the load path, at lambda = " + num(path.t_reached);
+    sol.last.message = "the last equilibrium on the load path, at lambda = " + num(path.t_reached, 4);
     sol.stopped_at = path.t_reached;
   }
   if (opt.find_others) searchWrench(P, F, M, opt, &sol);
   sol.evaluations = P.evals;
-  sol.solve_time = seconds(t0);
+  sol.solve_time = secondsSince(t0);
   return sol;
 }
 
@@ -765,7 +754,7 @@ std::string checkPoseInput(const Rod& rod, const Pose& tip) {
   if (!(tip.position.allFinite() && tip.orientation.coeffs().allFinite()))
     return "tip pose not finite (NaN or Inf)";
   const double qn = tip.orientation.norm();
-  if (!(qn > 1e-6 && qn < 1e6)) return "tip orientation is not a rotation (quaternion norm " + num(qn) + ")";
+  if (!(qn > 1e-6 && qn < 1e6)) return "tip orientation is not a rotation (quaternion norm " + num(qn, 4) + ")";
   return "";
 }
 
@@ -828,10 +817,10 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
       sol.selected.message = sol.message;
       if (opt.find_others) searchPose(P, tip, opt, &sol);
       sol.evaluations = P.evals;
-      sol.solve_time = seconds(t0);
+      sol.solve_time = secondsSince(t0);
       return sol;
     }
-    how = "continued from the straight pose (started at path fraction " + num(t_start) +
+    how = "continued from the straight pose (started at path fraction " + num(t_start, 4) +
           ", the least-energy equilibrium there)";
   }
   // From a cold start the continuation runs in sigma = sqrt(path fraction) from sqrt(t_start) (see PoseProblem).
@@ -851,14 +840,14 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
     stopped<6>(Q, path, poseResidual(path.end.chart, at), &sol);
     sol.last.message = "the last equilibrium on the pose path";
     sol.stopped_at = Q.fraction(path.t_reached);
-    sol.message += " (path fraction " + num(sol.stopped_at) + " of the whole path from the straight pose)";
+    sol.message += " (path fraction " + num(sol.stopped_at, 4) + " of the whole path from the straight pose)";
   }
   (void)L;
   (void)A;
   (void)C;
   if (opt.find_others) searchPose(Q, tip, opt, &sol);
   sol.evaluations = P.evals + Q.evals;
-  sol.solve_time = seconds(t0);
+  sol.solve_time = secondsSince(t0);
   return sol;
 }
 
@@ -902,7 +891,7 @@ bool leaveCircle(const Rod& rod, const ClampedEquilibrium& previous, const Clamp
   sol->selected = r.equilibria[static_cast<std::size_t>(best)];
   sol->status = sol->selected.status;
   sol->message = "continued from a symmetric " + std::string(held ? "pose" : "load") + " (one of a circle of "
-                 "equilibria): the equilibrium nearest in base wrench (" + num(bd) + " scaled) of the " +
+                 "equilibria): the equilibrium nearest in base wrench (" + num(bd, 4) + " scaled) of the " +
                  std::to_string(r.equilibria.size()) + " the search finds at the new target";
   sol->selected.message = sol->message;
   if (opt.find_others)
@@ -963,8 +952,8 @@ ClampedSolution solveClampedPose(const Rod& rod, const Pose& tip, const ClampedO
   const double L = rod.length;
   const double dist = tip.position.norm();
   if (dist > L * (1.0 + 1e-12))
-    return invalid("the tip is farther from the base than the rod's length: |r_T| = " + num(dist) + " m > L = " +
-                   num(L) + " m (an inextensible rod cannot reach it)");
+    return invalid("the tip is farther from the base than the rod's length: |r_T| = " + num(dist, 4) + " m > L = " +
+                   num(L, 4) + " m (an inextensible rod cannot reach it)");
   if (dist >= L * (1.0 - 1e-12)) {
     // Full reach: only the straight rod along x, twisted.
     const Quat q = tip.orientation.normalized();
@@ -985,7 +974,7 @@ ClampedSolution solveClampedPose(const Rod& rod, const Pose& tip, const ClampedO
     e.energy = clampedEnergy(c);
     e.constants = c.constants;
     e.residual = poseResidual(c, tip);
-    e.message = "tip at distance L: the straight rod, twisted by " + num(rv.x()) +
+    e.message = "tip at distance L: the straight rod, twisted by " + num(rv.x(), 4) +
                 " rad; its axial force is indeterminate (any tension keeps it straight): the zero-force answer";
     sol.status = Status::STRAIGHT;
     sol.message = e.message;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "helix_rod/util.h"
+
 namespace helix_rod::core {
 
 namespace {
@@ -40,10 +42,10 @@ Nearest nearest(const Solution& sol, const HelixBranch& b) {
 /// ... to the angle @p beta (the predictor's point).
 Nearest nearestAngle(const Solution& sol, double beta) {
   return nearestBy(sol,
-                   [beta](const HelixBranch& x) { return std::fabs(std::remainder(x.beta - beta, 2.0 * M_PI)); });
+                   [beta](const HelixBranch& x) { return std::fabs(std::remainder(x.beta - beta, 2.0 * kPi)); });
 }
 
-double angleStep(double from, double to) { return std::remainder(to - from, 2.0 * M_PI); }
+double angleStep(double from, double to) { return std::remainder(to - from, 2.0 * kPi); }
 
 /// The branch of @p sol accepted as the continuation of @p from: the unambiguous nearest to @p from (at most half as
 /// far as the second nearest, within @p max_jump) that is also the nearest to the predicted angle @p predicted.

@@ -12,11 +12,12 @@
 #include <limits>
 #include <sstream>
 
+#include "helix_rod/util.h"
+
 namespace helix_rod::core {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 using detail::kMaxPhase;

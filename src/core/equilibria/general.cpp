@@ -5,11 +5,9 @@
 #include <cmath>
 #include <limits>
 
-namespace helix_rod::core {
+#include "helix_rod/util.h"
 
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
+namespace helix_rod::core {
 
 SelfContact helixSelfContact(const HelixBranch& b, double d) {
   SelfContact out;

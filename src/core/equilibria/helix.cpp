@@ -8,11 +8,12 @@
 #include <cstring>
 #include <limits>
 
+#include "helix_rod/util.h"
+
 namespace helix_rod::core {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 inline double sqr(double x) { return x * x; }
@@ -763,10 +764,6 @@ Solution invalid(const std::string& why) {
   s.status = Status::INVALID_INPUT;
   s.message = why;
   return s;
-}
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 /**

@@ -9,11 +9,12 @@
 #include <cstdio>
 #include <limits>
 
+#include "helix_rod/util.h"
+
 namespace helix_rod::core {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 constexpr int kMaxVars = 3;
@@ -23,10 +24,6 @@ using VecE = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxEqs, 1>;
 using MatJ = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxEqs, kMaxVars>;
 
 inline double sqr(double x) { return x * x; }
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // ---------------------------------------------------------------------------------------------------------------
 // The paper's equations in dimensionless constants (hat: a R^2, l R, m R, p R^2 for a length unit R; R = 1 below),

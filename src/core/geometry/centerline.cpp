@@ -3,11 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
-namespace helix_rod::core {
+#include "helix_rod/util.h"
 
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
+namespace helix_rod::core {
 
 void sampleCenterline(const HelixBranch& b, std::size_t n, std::vector<CenterlineSample>* out) {
   n = std::max<std::size_t>(n, 2);

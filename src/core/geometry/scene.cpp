@@ -5,14 +5,11 @@
 #include <sstream>
 
 #include "helix_rod/geometry/centerline.h"
+#include "helix_rod/util.h"
 
 #include <Eigen/Geometry>
 
 namespace helix_rod::core {
-
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
 
 double straightnessDeviation(const HelixBranch& b) { return HelixShape(b).straightnessDeviation(); }
 

@@ -11,20 +11,12 @@
 #include <utility>
 
 #include "helix_rod/stability/clamped_stability.h"
+#include "helix_rod/util.h"
 
 namespace helix_rod::core {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-constexpr double kPi = 3.14159265358979323846;
-
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.4g", v);
-  return b;
-}
 
 /// The scaled difference of two tip poses: ((r_a - r_b)/L, spatial rotation vector of q_a q_b^-1).
 Eigen::Matrix<double, 6, 1> poseDifference(const Pose& a, const Pose& b, double L) {
@@ -157,18 +149,18 @@ const char* toString(ChartFailure f) {
 
 std::string ChartCheck::describe(const HeldRodLimits& limits) const {
   switch (failure) {
-    case ChartFailure::NONE: return "valid, margin " + num(verdict.margin) + ", strain " + num(strain);
+    case ChartFailure::NONE: return "valid, margin " + num(verdict.margin, 4) + ", strain " + num(strain, 4);
     case ChartFailure::INVALID_CHART: return "the chart cannot evaluate this base wrench: " + equilibrium.message;
     case ChartFailure::OUTSIDE_BOX: return "the tip is outside the box";
     case ChartFailure::STRAIN:
-      return "bending strain " + num(strain) + " above the limit " + num(limits.max_strain);
+      return "bending strain " + num(strain, 4) + " above the limit " + num(limits.max_strain, 4);
     case ChartFailure::SELF_CONTACT:
-      return "the rod touches itself (sampled distance " + num(contact.distance) + " m)";
+      return "the rod touches itself (sampled distance " + num(contact.distance, 4) + " m)";
     case ChartFailure::UNSTABLE:
-      return "unstable (conjugate point at s/L = " + num(verdict.conjugate_point) + ", margin " +
-             num(verdict.margin) + ")";
+      return "unstable (conjugate point at s/L = " + num(verdict.conjugate_point, 4) + ", margin " +
+             num(verdict.margin, 4) + ")";
     case ChartFailure::LOW_MARGIN:
-      return "stable, but margin " + num(verdict.margin) + " below the limit " + num(limits.min_margin);
+      return "stable, but margin " + num(verdict.margin, 4) + " below the limit " + num(limits.min_margin, 4);
     case ChartFailure::NO_VERDICT: return "no stability verdict: " + verdict.note;
     case ChartFailure::CONJUGATE_POINT: return "a conjugate point reaches the tip";
   }
@@ -228,7 +220,7 @@ ChartCheck HeldRodChecker::check(const ChartPoint& x) const {
       const Clock::time_point tv = Clock::now();
       out.verdict = verdict_(rod_, out.equilibrium);
       ++counters_.verdicts;
-      counters_.verdict_seconds += since(tv);
+      counters_.verdict_seconds += secondsSince(tv);
       if (out.verdict.stability == Stability::UNKNOWN)
         out.failure = ChartFailure::NO_VERDICT;
       else if (out.verdict.stability == Stability::UNSTABLE)
@@ -238,7 +230,7 @@ ChartCheck HeldRodChecker::check(const ChartPoint& x) const {
     }
   }
   out.valid = out.failure == ChartFailure::NONE;
-  counters_.state_seconds += since(t0);
+  counters_.state_seconds += secondsSince(t0);
   if (caching_) cache_.emplace(key, out);
   return out;
 }
@@ -249,7 +241,7 @@ bool HeldRodChecker::detAt(const ChartPoint& x, double* det) const {
   ChartJacobian J;
   const bool ok = jacobian_(rod_, x, &J);
   if (ok) *det = J.partialPivLu().determinant();
-  counters_.jacobian_seconds += since(t0);
+  counters_.jacobian_seconds += secondsSince(t0);
   return ok && std::isfinite(*det);
 }
 
@@ -261,7 +253,7 @@ SegmentCheck HeldRodChecker::checkSegment(const ChartPoint& a, const ChartPoint&
   const double L = rod_.length;
   const double D = (b - a).norm();
   auto done = [&]() {
-    counters_.segment_seconds += since(t0);
+    counters_.segment_seconds += secondsSince(t0);
     return out;
   };
   auto fail = [&](ChartFailure f, const std::string& why) {
@@ -301,7 +293,7 @@ SegmentCheck HeldRodChecker::checkSegment(const ChartPoint& a, const ChartPoint&
       if (!cheapChecks(chartRod(rod_, t1 >= 1.0 ? b : ChartPoint(a + t1 * (b - a))), &tip1, &strain1, &f)) {
         t_fail = t1;
         f_fail = f;
-        why = std::string(toString(f)) + " at fraction " + num(t1) + " of the segment";
+        why = std::string(toString(f)) + " at fraction " + num(t1, 4) + " of the segment";
         break;
       }
       const double ratio = poseStepRatio(samples.back().tip, tip1, L, seg_.pose_step);
@@ -340,7 +332,7 @@ SegmentCheck HeldRodChecker::checkSegment(const ChartPoint& a, const ChartPoint&
       if (samples[k].t <= t_fail) {
         t_fail = samples[k].t;
         f_fail = cc.failure;
-        why = "checkpoint at fraction " + num(samples[k].t) + " of the segment: " + cc.describe(limits_);
+        why = "checkpoint at fraction " + num(samples[k].t, 4) + " of the segment: " + cc.describe(limits_);
       }
       break;
     }
@@ -378,8 +370,8 @@ double HeldRodChecker::detWalk(const ChartPoint& a, const ChartPoint& b, double 
     if (!tracking) limit = std::min(limit, ball.second);
     dt = std::min(dt, max_dt);
     if (dt < min_dt)
-      return stop(t, "det dT/dx cannot be followed past fraction " + num(t) + " (sub-step below " +
-                         num(seg_.min_chart_step) + " chart units): a conjugate point at or near the tip");
+      return stop(t, "det dT/dx cannot be followed past fraction " + num(t, 4) + " (sub-step below " +
+                         num(seg_.min_chart_step, 4) + " chart units): a conjugate point at or near the tip");
     const bool cut = t + dt >= limit;  // a step cut short by the limit does not shrink the next one
     const double t1 = cut ? limit : t + dt;
     const ChartPoint x1 = t1 >= 1.0 ? b : ChartPoint(a + t1 * (b - a));
@@ -389,7 +381,7 @@ double HeldRodChecker::detWalk(const ChartPoint& a, const ChartPoint& b, double 
       // (1 - theta) min |det| away from zero; otherwise the sub-step is halved.
       double hm = 0.0;
       if (!detAt(a + 0.5 * (t + t1) * (b - a), &hm) || !detAt(x1, &h1))
-        return stop(t, "the tip Jacobian cannot be evaluated at fraction " + num(t1));
+        return stop(t, "the tip Jacobian cannot be evaluated at fraction " + num(t1, 4));
       const double lo = std::min(std::fabs(h0), std::fabs(h1));
       const double bump = std::fabs(hm - 0.5 * (h0 + h1));
       const bool same_sign = h0 != 0.0 && (h0 > 0.0) == (h1 > 0.0) && (h0 > 0.0) == (hm > 0.0);
@@ -407,7 +399,7 @@ double HeldRodChecker::detWalk(const ChartPoint& a, const ChartPoint& b, double 
     const bool was_tracking = tracking;
     tracking = !inside(t);
     if (tracking && !was_tracking && !detAt(x1, &h1))  // leaving the ball: tracking starts at a stable point
-      return stop(t, "the tip Jacobian cannot be evaluated at fraction " + num(t1));
+      return stop(t, "the tip Jacobian cannot be evaluated at fraction " + num(t1, 4));
     h0 = h1;
   }
   return 2.0;

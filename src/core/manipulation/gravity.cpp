@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "helix_rod/util.h"
+
 namespace helix_rod::core {
 
 GravityEstimate gravityEstimate(const core::RodParameters& rod, double density, double g, double bound) {
@@ -21,7 +23,6 @@ GravityEstimate gravityEstimate(const core::RodParameters& rod, double density, 
     out.note = "no density given: gravity not estimated";
     return out;
   }
-  constexpr double kPi = 3.14159265358979323846;
   const double A = stiffness(rod).A, L = rod.length, d = rod.diameter;
   out.given = true;
   out.weight_per_length = density * g * kPi * d * d / 4.0;

@@ -24,6 +24,7 @@
 #include <utility>
 
 #include "helix_rod/manipulation/goal_set.h"
+#include "helix_rod/util.h"
 
 namespace helix_rod::core {
 namespace {
@@ -31,14 +32,6 @@ namespace {
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
 using Clock = std::chrono::steady_clock;
-
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.4g", v);
-  return b;
-}
 
 ChartPoint fromState(const ob::State* s) {
   const double* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
@@ -189,17 +182,17 @@ std::vector<ChartPoint> omplSearch(const HeldRodChecker& checker, const ChartPoi
   std::vector<ChartPoint> out;
   const char* name = opt.planner == ChartPlanner::PRM ? "PRM" : "RRTConnect";
   if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) {
-    *reason = std::string(name) + " found no path within " + num(time_left) + " s (" + log.summary() + ")";
+    *reason = std::string(name) + " found no path within " + num(time_left, 4) + " s (" + log.summary() + ")";
   } else {
     og::PathGeometric path = *pdef->getSolutionPath()->as<og::PathGeometric>();
     const Clock::time_point ts = Clock::now();
     if (opt.simplify_time > 0.0) {
       og::PathSimplifier simplifier(si);
       simplifier.reduceVertices(path);
-      if (since(ts) < opt.simplify_time) simplifier.shortcutPath(path);
-      if (since(ts) < opt.simplify_time) simplifier.reduceVertices(path);
+      if (secondsSince(ts) < opt.simplify_time) simplifier.shortcutPath(path);
+      if (secondsSince(ts) < opt.simplify_time) simplifier.reduceVertices(path);
     }
-    *simplify_time = since(ts);
+    *simplify_time = secondsSince(ts);
     for (std::size_t i = 0; i < path.getStateCount(); ++i) out.push_back(fromState(path.getState(i)));
     *reason = std::string(name) + ": " + std::to_string(out.size()) + " chart vertices after simplification (" +
               log.summary() + ")";
@@ -244,7 +237,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
     out.ok = false;
     out.failure = f;
     out.reason = why;
-    out.total_time = since(t0);
+    out.total_time = secondsSince(t0);
     return out;
   };
   std::string bad = validate(params);
@@ -292,7 +285,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
   const Clock::time_point ts = Clock::now();
   if (opt.try_direct) {
     for (int gi : valid_goals) {
-      if (since(ts) >= opt.timeout) break;
+      if (secondsSince(ts) >= opt.timeout) break;
       SegmentRequest req;
       req.end_known_valid = true;
       req.need_last_valid = false;
@@ -308,15 +301,15 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
     std::vector<ChartPoint> gx;
     for (int gi : valid_goals) gx.push_back(out.goals[gi].check.x);
     std::string why;
-    out.chart_path = omplSearch(checker, x0, gx, opt, opt.timeout - since(ts), &why, &out.ompl_states,
+    out.chart_path = omplSearch(checker, x0, gx, opt, opt.timeout - secondsSince(ts), &why, &out.ompl_states,
                                 &out.simplify_time);
     out.reason = why;
     if (out.chart_path.empty()) {
-      out.search_time = since(ts) - out.simplify_time;
+      out.search_time = secondsSince(ts) - out.simplify_time;
       return finish(PlanFailure::TIMEOUT, why);
     }
   }
-  out.search_time = since(ts) - out.simplify_time;
+  out.search_time = secondsSince(ts) - out.simplify_time;
   for (std::size_t i = 0; i < out.goals.size(); ++i)
     if (out.goals[i].check.valid && samePoint(out.goals[i].check.x, out.chart_path.back()))
       out.goal_index = static_cast<int>(i);
@@ -332,7 +325,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
     req.keep_checkpoints = true;
     SegmentCheck seg = checker.checkSegment(out.chart_path[i], out.chart_path[i + 1], req);
     if (!seg.valid) {
-      out.path_time = since(tp);
+      out.path_time = secondsSince(tp);
       return finish(PlanFailure::NOT_FOLLOWED, "segment " + std::to_string(i) + " of the plan fails its re-check: " +
                                                    seg.message);
     }
@@ -381,7 +374,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
     }
     const ChartCheck mid = checker.check(0.5 * (points[bad_index - 1].x + points[bad_index].x));
     if (out.refinements >= opt.max_refinements || !mid.valid) {
-      out.path_time = since(tp);
+      out.path_time = secondsSince(tp);
       return finish(PlanFailure::NOT_FOLLOWED,
                     "the quasi-static rod does not follow the plan at gripper pose " + std::to_string(bad_index) +
                         " of " + std::to_string(points.size()) + " (" + out.preview.poses[bad_index].message + ")" +
@@ -397,12 +390,12 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
   for (std::size_t i = 1; i < out.tip_path.size(); ++i)
     out.max_pose_step = std::max(out.max_pose_step,
                                  poseStepRatio(out.tip_path[i - 1], out.tip_path[i], rod.length, opt.segment.pose_step));
-  out.path_time = since(tp);
+  out.path_time = secondsSince(tp);
   if (!out.preview.safe) return finish(PlanFailure::NOT_FOLLOWED, "the planned path is not safe: " + out.preview.reason);
   out.ok = true;
   out.failure = PlanFailure::NONE;
   out.counters = checker.counters();
-  out.total_time = since(t0);
+  out.total_time = secondsSince(t0);
   return out;
 }
 

@@ -8,15 +8,10 @@
 
 #include "helix_rod/follow/answers.h"
 #include "helix_rod/params/node_parameters.h"
+#include "helix_rod/util.h"
 
 namespace helix_rod::core {
 namespace {
-
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof(b), "%.4g", v);
-  return b;
-}
 
 /// Records the first reason the preview is not safe.
 void unsafe(PathPreview* p, std::size_t i, const std::string& why) {
@@ -75,10 +70,10 @@ void judge(PathPreview* out, std::size_t i, const PreviewedPose& pp, const HeldR
   if (verdict.stability != Stability::STABLE)
     unsafe(out, i, std::string("the equilibrium is ") + toString(verdict.stability) + " (" + verdict.note + ")");
   else if (!(verdict.margin >= limits.min_margin))
-    unsafe(out, i, "margin " + num(verdict.margin) + " below the limit " + num(limits.min_margin));
+    unsafe(out, i, "margin " + num(verdict.margin, 4) + " below the limit " + num(limits.min_margin, 4));
   if (pp.contact.contact && !limits.allow_self_contact) unsafe(out, i, "the rod touches itself");
   if (!(pp.strain <= limits.max_strain))
-    unsafe(out, i, "bending strain " + num(pp.strain) + " above the limit " + num(limits.max_strain));
+    unsafe(out, i, "bending strain " + num(pp.strain, 4) + " above the limit " + num(limits.max_strain, 4));
 }
 
 }  // namespace
@@ -180,7 +175,7 @@ PathPreview previewTipPath(RodFollower follower, const std::vector<Pose>& tips, 
   if (out.min_margin > 1e299) out.min_margin = 0.0;
   out.safe = !tips.empty() && out.first_unsafe < 0;
   if (tips.empty()) out.reason = "no tip poses";
-  out.time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.time = secondsSince(t0);
   return out;
 }
 

@@ -12,6 +12,8 @@
 #include <functional>
 #include <random>
 
+#include "helix_rod/util.h"
+
 namespace helix_rod::core {
 
 namespace {
@@ -106,7 +108,6 @@ void DiscreteRod::perturb(double angle, std::uint32_t seed) {
   // largest rotation is @p angle. Smooth, so it perturbs the shape, not the discretisation.
   std::mt19937 gen(seed);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  constexpr double kPi = 3.14159265358979323846;
   double amp[2][3], ph[2][3];
   for (int c = 0; c < 2; ++c)
     for (int m = 0; m < 3; ++m) {

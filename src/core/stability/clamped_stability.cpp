@@ -2,6 +2,7 @@
 #include "helix_rod/stability/clamped_stability.h"
 
 #include "helix_rod/equilibria/clamped_search.h"
+#include "helix_rod/util.h"
 
 #include <Eigen/Dense>
 #include <Eigen/SVD>
@@ -15,12 +16,6 @@
 namespace helix_rod::core {
 
 namespace {
-
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
-}
 
 StabilityVerdict unknownVerdict(StabilityBoundary boundary, const std::string& why) {
   StabilityVerdict v;
