@@ -305,52 +305,20 @@ double bracketCubic(const Cubic& P, double lo, double hi, double flo, double fhi
   return x;
 }
 
-}  // namespace
-
-EllipticThrough prepareEllipticThrough(const Stiffness& k, const EllipticBasePoint& b) {
-  return detail::prepareThrough(k, b, nullptr);
-}
-
-EllipticThrough detail::prepareThrough(const Stiffness& k, const EllipticBasePoint& b, AnchoredRoots<double>* roots,
-                                       bool roots_only) {
-  EllipticThrough out;
-  const double p = b.p, l = b.l, m = b.m, g0 = b.g0, om0 = b.om0, op0 = b.op0, mu2 = b.mu2, w0 = b.w0, gp = b.gp;
-  EllipticConstants c{mu2 + p * g0, l, m, p};
-  out.curve.stiffness = k;
-  for (double x : {p, l, m, g0, om0, op0, mu2, w0, gp, b.lpm, b.lmm})
-    if (!std::isfinite(x)) {
-      out.curve = fail(out.curve, "base point not finite (NaN or Inf)");
-      return out;
-    }
-  if (!(p > 0.0)) {
-    out.curve = fail(out.curve, "prepareEllipticThrough needs p > 0 (the force along +k)");
-    return out;
-  }
-  if (!(std::isfinite(k.A) && k.A > 0.0 && std::isfinite(k.C) && k.C > 0.0)) {
-    out.curve = fail(out.curve, "invalid stiffness: A and C must be finite and > 0");
-    return out;
-  }
-  auto inRange = [](double x, double lim) { return x == 0.0 || (std::fabs(x) <= lim && std::fabs(x) >= 1.0 / lim); };
-  if (!(inRange(l, 1e50) && inRange(m, 1e50) && inRange(p, 1e50) && inRange(c.a, 1e100) && inRange(mu2, 1e100) &&
-        inRange(k.A, 1e50) && inRange(k.C, 1e50))) {
-    out.curve = fail(out.curve, "constants or stiffnesses out of the supported range: " + fmt(c));
-    return out;
-  }
-  // Taylor coefficients of f about the anchors g0, -1, +1 (index 0, 1, 2), every one from exact data.
-  const detail::Anchors<EllipticBasePoint> an(b);
-  const Cubic* P = an.P;
-  const double* off = an.off;
-  auto anchorDiff = [&](int A, int B) { return an.diff(A, B); };
-
-  // 1. The three roots as offsets x from g0, in monotone brackets of P0: r1 <= xa <= r2 <= xb <= r3 (p > 0), and
-  //    the base lies in [r1, r2] (f(g0) >= 0, f(+-1) <= 0).
+/// prepareEllipticThrough's step 1: the three roots as offsets @p x from g0, in monotone brackets of P0:
+/// r1 <= xa <= r2 <= xb <= r3 (p > 0), and the base lies in [r1, r2] (f(g0) >= 0, f(+-1) <= 0). True: the helix
+/// through the base (a double root there, x1 = x2 = 0).
+bool bracketedRoots(const EllipticBasePoint& b, const Cubic* P, double x[3]) {
+  const double p = b.p, l = b.l, g0 = b.g0, om0 = b.om0, op0 = b.op0, mu2 = b.mu2, w0 = b.w0, gp = b.gp;
   const Cubic& Q = P[0];
   double disc = Q.c2 * Q.c2 - 3.0 * p * Q.c1;
   if (!(disc > 0.0)) disc = 0.0;
   const double qq = -(Q.c2 + std::copysign(std::sqrt(disc), Q.c2));
   double xa = qq / (3.0 * p), xb = qq != 0.0 ? Q.c1 / qq : xa;
   if (xa > xb) std::swap(xa, xb);
-  double x1, x2, x3;
+  double& x1 = x[0];
+  double& x2 = x[1];
+  double& x3 = x[2];
   bool helix = false;
   // A double root at the base within the rounding of its data (f(g0) = g'(0)^2 and f'(g0)): the helix through it.
   const double gp_noise = 8.0 * kEps * std::sqrt(l * l + mu2);
@@ -382,12 +350,18 @@ EllipticThrough detail::prepareThrough(const Stiffness& k, const EllipticBasePoi
     for (int it = 0; it < 2100 && !(Q.val(hi3) > 0.0); ++it) hi3 = lo3 + (step *= 2.0);
     x3 = bracketCubic(Q, lo3, hi3, f3, Q.val(hi3), guess);
   }
+  return helix;
+}
 
-  // 2. Each root relative to its nearest anchor; a pair at one anchor from that anchor's c0, c1 and the third root
-  //    (y_a y_b = -c0/(p y_f), y_a + y_b = (c1/p - y_a y_b)/y_f), a single one polished by Newton there.
-  int A[3];
-  double y[3];
-  const double xs[3] = {x1, x2, x3};
+/// prepareEllipticThrough's step 2: each root relative to its nearest anchor (@p A[i], offset @p y[i]); a pair at
+/// one anchor from that anchor's c0, c1 and the third root (y_a y_b = -c0/(p y_f), y_a + y_b = (c1/p - y_a y_b)/y_f),
+/// a single one polished by Newton there.
+void anchoredRoots(const EllipticBasePoint& b, const detail::Anchors<EllipticBasePoint>& an, bool helix,
+                   const double xs[3], int A[3], double y[3]) {
+  const Cubic* P = an.P;
+  const double* off = an.off;
+  const double p = b.p, om0 = b.om0, op0 = b.op0;
+  auto anchorDiff = [&](int i, int j) { return an.diff(i, j); };
   for (int i = 0; i < 3; ++i) {
     const double d0 = std::fabs(xs[i]), d1 = std::fabs(xs[i] + op0), d2 = std::fabs(xs[i] - om0);
     A[i] = (d0 <= d1 && d0 <= d2) ? 0 : (d1 <= d2 ? 1 : 2);
@@ -427,6 +401,52 @@ EllipticThrough detail::prepareThrough(const Stiffness& k, const EllipticBasePoi
       }
     }
   }
+}
+
+}  // namespace
+
+EllipticThrough prepareEllipticThrough(const Stiffness& k, const EllipticBasePoint& b) {
+  return detail::prepareThrough(k, b, nullptr);
+}
+
+EllipticThrough detail::prepareThrough(const Stiffness& k, const EllipticBasePoint& b, AnchoredRoots<double>* roots,
+                                       bool roots_only) {
+  EllipticThrough out;
+  const double p = b.p, l = b.l, m = b.m, g0 = b.g0, om0 = b.om0, op0 = b.op0, mu2 = b.mu2, w0 = b.w0, gp = b.gp;
+  EllipticConstants c{mu2 + p * g0, l, m, p};
+  out.curve.stiffness = k;
+  for (double x : {p, l, m, g0, om0, op0, mu2, w0, gp, b.lpm, b.lmm})
+    if (!std::isfinite(x)) {
+      out.curve = fail(out.curve, "base point not finite (NaN or Inf)");
+      return out;
+    }
+  if (!(p > 0.0)) {
+    out.curve = fail(out.curve, "prepareEllipticThrough needs p > 0 (the force along +k)");
+    return out;
+  }
+  if (!(std::isfinite(k.A) && k.A > 0.0 && std::isfinite(k.C) && k.C > 0.0)) {
+    out.curve = fail(out.curve, "invalid stiffness: A and C must be finite and > 0");
+    return out;
+  }
+  auto inRange = [](double x, double lim) { return x == 0.0 || (std::fabs(x) <= lim && std::fabs(x) >= 1.0 / lim); };
+  if (!(inRange(l, 1e50) && inRange(m, 1e50) && inRange(p, 1e50) && inRange(c.a, 1e100) && inRange(mu2, 1e100) &&
+        inRange(k.A, 1e50) && inRange(k.C, 1e50))) {
+    out.curve = fail(out.curve, "constants or stiffnesses out of the supported range: " + fmt(c));
+    return out;
+  }
+  // Taylor coefficients of f about the anchors g0, -1, +1 (index 0, 1, 2), every one from exact data.
+  const detail::Anchors<EllipticBasePoint> an(b);
+  const Cubic* P = an.P;
+  const double* off = an.off;
+
+  // 1. The three roots as offsets x from g0 (bracketedRoots).
+  double xs[3];
+  const bool helix = bracketedRoots(b, P, xs);
+
+  // 2. Each root relative to its nearest anchor (anchoredRoots).
+  int A[3];
+  double y[3];
+  anchoredRoots(b, an, helix, xs, A, y);
   auto x = [&](int i) { return off[A[i]] + y[i]; };  // g_i - g0
   if (!helix && !(x(0) <= 0.0 && x(1) >= 0.0)) {
     // Refinement moved a root across the base (it can only be by rounding): keep the bracketed values.
