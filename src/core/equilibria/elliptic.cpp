@@ -120,53 +120,26 @@ EllipticCurve buildEllipticCurve(const Stiffness& k, const EllipticConstants& c,
   return cv;
 }
 
-EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
-  EllipticCurve cv;
-  cv.stiffness = k;
-  cv.constants = c;
-  if (!(std::isfinite(c.a) && std::isfinite(c.l) && std::isfinite(c.m) && std::isfinite(c.p)))
-    return fail(cv, "constants are not finite (NaN or Inf): " + fmt(c));
-  if (!(std::isfinite(k.A) && k.A > 0.0 && std::isfinite(k.C) && k.C > 0.0))
-    return fail(cv, "invalid stiffness: A and C must be finite and > 0");
-  if (c.p == 0.0)
-    return fail(cv, "p = 0 (no axial force): the elliptic solution needs a force along the zeta axis; " + fmt(c));
-  // Range: every product of f (a p, l^2, m^2, (a + l^2)^2, ...) must stay finite and normal, and the fuzzer found
-  // NaN orientations for |p| ~ 1e-67. Any physical rod is far inside (|l|, |m| ~ 1e-19..1e35 1/m, |p| ~
-  // 1e-16..1e38 1/m^2, A ~ 5e-32..5e6 N m^2 over docs/stability.md's range).
-  auto inRange = [](double x, double lim) { return x == 0.0 || (std::fabs(x) <= lim && std::fabs(x) >= 1.0 / lim); };
-  if (!(inRange(c.l, 1e50) && inRange(c.m, 1e50) && inRange(c.p, 1e50) && inRange(c.a, 1e100) &&
-        inRange(k.A, 1e50) && inRange(k.C, 1e50)))
-    return fail(cv, "constants or stiffnesses out of the supported range (|l|, |m|, |p| in [1e-50, 1e50], |a| in "
-                    "[1e-100, 1e100], A, C in [1e-50, 1e50]): " + fmt(c));
+namespace {
+
+/// The roots of f and their stable differences (prepareElliptic).
+struct EllipticRoots {
+  bool is_helix = false;  ///< a double root g1 = g2 within rounding
+  double g1 = 0.0, g2 = 0.0, g3 = 0.0, dg = 0.0, g31 = 0.0, g32 = 0.0;  ///< g2 - g1, g3 - g1, g3 - g2
+  double om1 = 0.0, op1 = 0.0, om2 = 0.0, op2 = 0.0;                    ///< 1 -+ g1, 1 -+ g2
+};
+
+/// prepareElliptic's roots g1, g2, g3 and the stable differences (1 -+ g_i, g_j - g_i) they feed, from the local
+/// maximum @p gmax of f and the sum @p S = g1 + g2 + g3; @p double_root: f(gmax) is zero within rounding (the helix).
+EllipticRoots ellipticRoots(const EllipticConstants& c, double gmax, double S, bool double_root) {
   const double p = c.p, a = c.a, l = c.l, m = c.m;
   const double e = p > 0.0 ? 1.0 : -1.0;  // the end of [-1, 1] beyond which g3 lies
-
-  // Local maximum of the cubic f (leading coefficient p): critical points of 3p g^2 - 2B g + Cc.
-  const double B = a + l * l, Cc = 2.0 * m * l - p;
-  double disc = B * B - 3.0 * p * Cc;
-  if (!(disc > 0.0)) disc = 0.0;
-  const double q = B + std::copysign(std::sqrt(disc), B);
-  double c1 = B / (3.0 * p), c2 = c1;
-  if (q != 0.0) {
-    c1 = q / (3.0 * p);
-    c2 = Cc / q;
-  }
-  const double cmin_ = std::min(c1, c2), cmax_ = std::max(c1, c2);
-  const double gmax = p > 0.0 ? cmin_ : cmax_;   // local max of f
-  const double gmin = p > 0.0 ? cmax_ : cmin_;   // local min of f
-  if (!(gmax > -1.0 && gmax < 1.0))
-    return fail(cv, "no oscillation: f(g) < 0 on all of (-1, 1) (its local maximum lies outside); " + fmt(c));
-  const FValue fm = fTerms(c, gmax);
-  const double noise = 16.0 * kEps * fm.mag;
-  if (fm.f < -noise)
-    return fail(cv, "no oscillation: f(g) = (a - p g)(1 - g^2) - (m - l g)^2 < 0 on all of [-1, 1]; " + fmt(c));
-
-  // Roots and the stable differences (1 -+ g_i, g_j - g_i) they feed.
-  double g1, g2, g3, dg, g31, g32, om1, op1, om2, op2;
-  const double S = B / p;  // g1 + g2 + g3
-  if (fm.f <= noise) {
+  EllipticRoots r;
+  double &g1 = r.g1, &g2 = r.g2, &g3 = r.g3, &dg = r.dg, &g31 = r.g31, &g32 = r.g32;
+  double &om1 = r.om1, &op1 = r.op1, &om2 = r.om2, &op2 = r.op2;
+  if (double_root) {
     // Helix: a double root within rounding. Its centre g0 (critical point) is well conditioned.
-    cv.is_helix = true;
+    r.is_helix = true;
     g1 = g2 = gmax;
     g3 = S - 2.0 * gmax;
     dg = 0.0;
@@ -232,7 +205,7 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
     }
     if (!(dg * p > 0.0)) {
       // The split is below what double precision resolves: the helix.
-      cv.is_helix = true;
+      r.is_helix = true;
       g1 = g2 = gmax;
       g3 = S - 2.0 * gmax;
       dg = 0.0;
@@ -241,11 +214,17 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
       op1 = op2 = 1.0 + gmax;
     }
   }
-  (void)gmin;
-  (void)gmin;
-  if (!(p * g31 > 0.0)) return fail(cv, "degenerate roots (g3 = g1): " + fmt(c));
+  return r;
+}
+
+/// prepareElliptic's root data of the roots @p r: a - p g_i, m - l g_i and p m - l a in their stable forms.
+EllipticRootData ellipticRootData(const EllipticConstants& c, const EllipticRoots& r) {
+  const double p = c.p, a = c.a, l = c.l, m = c.m;
+  const double e = p > 0.0 ? 1.0 : -1.0;  // the end of [-1, 1] beyond which g3 lies
+  const double g1 = r.g1, g2 = r.g2, g3 = r.g3, dg = r.dg, g31 = r.g31, g32 = r.g32;
+  const double om1 = r.om1, op1 = r.op1, om2 = r.om2, op2 = r.op2;
   EllipticRootData rd;
-  rd.is_helix = cv.is_helix;
+  rd.is_helix = r.is_helix;
   rd.g1 = g1;
   rd.g2 = g2;
   rd.g3 = g3;
@@ -269,7 +248,59 @@ EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
   // p m - l a = p w_i - l (a - p g_i) for either turning point: the one with the smaller terms.
   const double c1_ = p * rd.w1 - l * rd.apg1, c2_ = p * rd.w2 - l * rd.apg2;
   rd.pm_la = (std::fabs(p * rd.w1) + std::fabs(l * rd.apg1) < std::fabs(p * rd.w2) + std::fabs(l * rd.apg2)) ? c1_ : c2_;
-  return buildEllipticCurve(k, c, rd);
+  return rd;
+}
+
+}  // namespace
+
+EllipticCurve prepareElliptic(const Stiffness& k, const EllipticConstants& c) {
+  EllipticCurve cv;
+  cv.stiffness = k;
+  cv.constants = c;
+  if (!(std::isfinite(c.a) && std::isfinite(c.l) && std::isfinite(c.m) && std::isfinite(c.p)))
+    return fail(cv, "constants are not finite (NaN or Inf): " + fmt(c));
+  if (!(std::isfinite(k.A) && k.A > 0.0 && std::isfinite(k.C) && k.C > 0.0))
+    return fail(cv, "invalid stiffness: A and C must be finite and > 0");
+  if (c.p == 0.0)
+    return fail(cv, "p = 0 (no axial force): the elliptic solution needs a force along the zeta axis; " + fmt(c));
+  // Range: every product of f (a p, l^2, m^2, (a + l^2)^2, ...) must stay finite and normal, and the fuzzer found
+  // NaN orientations for |p| ~ 1e-67. Any physical rod is far inside (|l|, |m| ~ 1e-19..1e35 1/m, |p| ~
+  // 1e-16..1e38 1/m^2, A ~ 5e-32..5e6 N m^2 over docs/stability.md's range).
+  auto inRange = [](double x, double lim) { return x == 0.0 || (std::fabs(x) <= lim && std::fabs(x) >= 1.0 / lim); };
+  if (!(inRange(c.l, 1e50) && inRange(c.m, 1e50) && inRange(c.p, 1e50) && inRange(c.a, 1e100) &&
+        inRange(k.A, 1e50) && inRange(k.C, 1e50)))
+    return fail(cv, "constants or stiffnesses out of the supported range (|l|, |m|, |p| in [1e-50, 1e50], |a| in "
+                    "[1e-100, 1e100], A, C in [1e-50, 1e50]): " + fmt(c));
+  const double p = c.p, a = c.a, l = c.l, m = c.m;
+
+  // Local maximum of the cubic f (leading coefficient p): critical points of 3p g^2 - 2B g + Cc.
+  const double B = a + l * l, Cc = 2.0 * m * l - p;
+  double disc = B * B - 3.0 * p * Cc;
+  if (!(disc > 0.0)) disc = 0.0;
+  const double q = B + std::copysign(std::sqrt(disc), B);
+  double c1 = B / (3.0 * p), c2 = c1;
+  if (q != 0.0) {
+    c1 = q / (3.0 * p);
+    c2 = Cc / q;
+  }
+  const double cmin_ = std::min(c1, c2), cmax_ = std::max(c1, c2);
+  const double gmax = p > 0.0 ? cmin_ : cmax_;   // local max of f
+  const double gmin = p > 0.0 ? cmax_ : cmin_;   // local min of f
+  if (!(gmax > -1.0 && gmax < 1.0))
+    return fail(cv, "no oscillation: f(g) < 0 on all of (-1, 1) (its local maximum lies outside); " + fmt(c));
+  const FValue fm = fTerms(c, gmax);
+  const double noise = 16.0 * kEps * fm.mag;
+  if (fm.f < -noise)
+    return fail(cv, "no oscillation: f(g) = (a - p g)(1 - g^2) - (m - l g)^2 < 0 on all of [-1, 1]; " + fmt(c));
+
+  // Roots and the stable differences (1 -+ g_i, g_j - g_i) they feed.
+  const double S = B / p;  // g1 + g2 + g3
+  const EllipticRoots r = ellipticRoots(c, gmax, S, fm.f <= noise);
+  cv.is_helix = r.is_helix;
+  (void)gmin;
+  (void)gmin;
+  if (!(p * r.g31 > 0.0)) return fail(cv, "degenerate roots (g3 = g1): " + fmt(c));
+  return buildEllipticCurve(k, c, ellipticRootData(c, r));
 }
 
 namespace {
