@@ -62,38 +62,29 @@ Pose couplePose(const ClampedRod& c, double s) {
 
 }  // namespace
 
-ClampedRod clampedRod(const Rod& rod, const Vec3& n, const Vec3& m0) {
-  const std::string re = rodError(rod);
-  if (!re.empty()) return failRod(rod, re);
-  if (!(n.allFinite() && m0.allFinite()))
-    return failRod(rod, "base wrench not finite (NaN or Inf): n = " + vecStr(n) + ", m(0) = " + vecStr(m0));
-  const double A = rod.stiffness.A, C = rod.stiffness.C, L = rod.length;
-  const double nh = n.norm() * L * L / A, mh = m0.norm() * L / A;
-  if (!(nh <= kMaxForce && mh <= kMaxMoment))
-    return failRod(rod, "base wrench beyond the supported range (|n| L^2/A <= 1e10, |m(0)| L/A <= 1e8): |n| L^2/A = " +
-                            std::to_string(nh) + ", |m(0)| L/A = " + std::to_string(mh));
-  ClampedRod c;
-  c.rod = rod;
-  c.base_force = n;
-  c.base_moment = m0;
+namespace {
+
+/// clampedRod's STRAIGHT and COUPLE forms (@p straight: n and m(0) along d3 exactly; else the force negligible).
+ClampedRod straightOrCouple(ClampedRod c, bool straight) {
+  const double A = c.rod.stiffness.A, C = c.rod.stiffness.C;
+  const Vec3& m0 = c.base_moment;
   const Vec3 ex = Vec3::UnitX();
   const double mx = m0.x();
   const double mperp2 = m0.y() * m0.y() + m0.z() * m0.z();  // |m(0) x x|^2
+  c.form = straight ? ClampedForm::STRAIGHT : ClampedForm::COUPLE;
+  c.omega = m0 / A;
+  c.c3 = (1.0 / C - 1.0 / A) * mx;
+  c.status = (straight || mperp2 == 0.0) ? Status::STRAIGHT : Status::OK;
+  c.axis = (straight || m0.norm() == 0.0) ? ex : Vec3(m0 / m0.norm());
+  c.constants = EllipticConstants{mperp2 / (A * A), m0.norm() / A, mx / A, 0.0};
+  c.ok = true;
+  return c;
+}
 
-  // STRAIGHT: n and m(0) along d3 exactly; COUPLE: the force negligible (|n| L^2/A <= 1e-16).
-  const bool straight = n.y() == 0.0 && n.z() == 0.0 && m0.y() == 0.0 && m0.z() == 0.0;
-  if (straight || nh <= kCoupleCut) {
-    c.form = straight ? ClampedForm::STRAIGHT : ClampedForm::COUPLE;
-    c.omega = m0 / A;
-    c.c3 = (1.0 / C - 1.0 / A) * mx;
-    c.status = (straight || mperp2 == 0.0) ? Status::STRAIGHT : Status::OK;
-    c.axis = (straight || m0.norm() == 0.0) ? ex : Vec3(m0 / m0.norm());
-    c.constants = EllipticConstants{mperp2 / (A * A), m0.norm() / A, mx / A, 0.0};
-    c.ok = true;
-    return c;
-  }
-
-  // ELLIPTIC: the base point of the orbit in the accurate forms of EllipticBasePoint.
+/// clampedRod's ELLIPTIC form: the base point of the orbit in the accurate forms of EllipticBasePoint.
+ClampedRod ellipticRod(const Rod& rod, ClampedRod c, const Vec3& n, const Vec3& m0) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const Vec3 ex = Vec3::UnitX();
   c.form = ClampedForm::ELLIPTIC;
   const detail::ChartBase<double> cb = detail::chartBase(n, m0, A);
   const EllipticBasePoint& b = cb.b;
@@ -132,6 +123,30 @@ ClampedRod clampedRod(const Rod& rod, const Vec3& n, const Vec3& m0) {
   c.status = (c.curve.is_helix || c.curve.k2 <= kHelixK2) ? Status::OK : Status::GENERAL;
   c.ok = true;
   return c;
+}
+
+}  // namespace
+
+ClampedRod clampedRod(const Rod& rod, const Vec3& n, const Vec3& m0) {
+  const std::string re = rodError(rod);
+  if (!re.empty()) return failRod(rod, re);
+  if (!(n.allFinite() && m0.allFinite()))
+    return failRod(rod, "base wrench not finite (NaN or Inf): n = " + vecStr(n) + ", m(0) = " + vecStr(m0));
+  const double A = rod.stiffness.A, L = rod.length;
+  const double nh = n.norm() * L * L / A, mh = m0.norm() * L / A;
+  if (!(nh <= kMaxForce && mh <= kMaxMoment))
+    return failRod(rod, "base wrench beyond the supported range (|n| L^2/A <= 1e10, |m(0)| L/A <= 1e8): |n| L^2/A = " +
+                            std::to_string(nh) + ", |m(0)| L/A = " + std::to_string(mh));
+  ClampedRod c;
+  c.rod = rod;
+  c.base_force = n;
+  c.base_moment = m0;
+  // STRAIGHT: n and m(0) along d3 exactly; COUPLE: the force negligible (|n| L^2/A <= 1e-16).
+  const bool straight = n.y() == 0.0 && n.z() == 0.0 && m0.y() == 0.0 && m0.z() == 0.0;
+  if (straight || nh <= kCoupleCut) return straightOrCouple(c, straight);
+
+  // ELLIPTIC: the base point of the orbit in the accurate forms of EllipticBasePoint.
+  return ellipticRod(rod, c, n, m0);
 }
 
 Pose clampedPose(const ClampedRod& c, double s) {
