@@ -3,10 +3,11 @@
 #include <cmath>
 #include <sstream>
 
-namespace helix_rod {
+#include "helix_rod/util.h"
+
+namespace helix_rod::core {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 std::string bad(const char* name, double value, const char* range) {
   std::ostringstream os;
@@ -38,4 +39,4 @@ Stiffness stiffness(const RodParameters& rod) {
   return s;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

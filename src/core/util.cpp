@@ -2,11 +2,11 @@
 
 #include <sstream>
 
-namespace helix_rod {
+namespace helix_rod::core {
 
-std::string num(double v) {
+std::string num(double v, int digits) {
   std::ostringstream os;
-  os.precision(6);
+  os.precision(digits);
   os << v;
   return os.str();
 }
@@ -23,4 +23,4 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -25,15 +25,14 @@
 #include "clamped_newton.h"
 #include "helix_rod/geometry/kd_tree.h"
 #include "helix_rod/stability/clamped_stability.h"
+#include "helix_rod/util.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
 
 using clamped_internal::Vec6;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
-
-constexpr double kPi = 3.14159265358979323846;
 
 // The lattices of the flood fills (slice n.z = 0, n.y >= 0; scaled units A = L = 1): held tip, coarse; dead load,
 // fine (its stable set is small).
@@ -47,10 +46,6 @@ constexpr double kDeadForceScale = 2.0;
 // Two starts (or a start and a solution) closer than this (force / 8 and moment, scaled) share a basin.
 constexpr double kBasinRadius = 0.75;
 constexpr double kWrenchBasinRadius = 0.3;
-
-double seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 using clamped_internal::rotationVector;
 
@@ -642,7 +637,7 @@ std::shared_ptr<Atlas> buildAtlas(double ratio) {
     info.bytes += atlas->held_tree[g].bytes() + atlas->dead_tree[g].bytes() +
                   (atlas->held_angle[g].capacity() + atlas->dead_angle[g].capacity()) * sizeof(float);
   info.evaluations = evals;
-  info.build_seconds = seconds(t0);
+  info.build_seconds = secondsSince(t0);
   return atlas;
 }
 
@@ -883,7 +878,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   if (opt.neighbour_fallback && target.position.norm() < L * (1.0 - 1e-9) && !res.symmetric &&
       !anyStable(rod, res.equilibria, StabilityBoundary::BOTH_CLAMPED))
     neighbourPoses(rod, target, opt, &res);
-  res.seconds = seconds(t0);
+  res.seconds = secondsSince(t0);
   return res;
 }
 
@@ -961,8 +956,8 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   }
   if (opt.neighbour_fallback && !res.symmetric && !anyStable(rod, res.equilibria, StabilityBoundary::CANTILEVER))
     neighbourLoads(rod, force, torque, opt, &res);
-  res.seconds = seconds(t0);
+  res.seconds = secondsSince(t0);
   return res;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

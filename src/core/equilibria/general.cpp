@@ -5,11 +5,9 @@
 #include <cmath>
 #include <limits>
 
-namespace helix_rod {
+#include "helix_rod/util.h"
 
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
+namespace helix_rod::core {
 
 SelfContact helixSelfContact(const HelixBranch& b, double d) {
   SelfContact out;
@@ -264,4 +262,4 @@ double elasticEnergy(const EllipticConfiguration& cf) {
   return std::max(0.0, bend) + 0.5 * C * c.twist_rate * c.twist_rate * L;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -8,11 +8,12 @@
 #include <cstring>
 #include <limits>
 
-namespace helix_rod {
+#include "helix_rod/util.h"
+
+namespace helix_rod::core {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 
 inline double sqr(double x) { return x * x; }
@@ -765,10 +766,6 @@ Solution invalid(const std::string& why) {
   return s;
 }
 
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 /**
  * A tip wrench reduced to its branches' seeds: the common axis frame, the loads along it, and per branch the
  * angle. Shared by solveWrench (which builds every branch) and solveWrenchSelected (which builds one), so both
@@ -1282,4 +1279,4 @@ Eigen::Matrix3d frameAt(const HelixBranch& b, double s) {
   return frameOf(b.axis_direction, b.e_rho_tip, b.e_psi_tip, b.sin_beta, b.cos_beta, b.omega * (s - b.length));
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

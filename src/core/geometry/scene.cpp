@@ -5,14 +5,11 @@
 #include <sstream>
 
 #include "helix_rod/geometry/centerline.h"
+#include "helix_rod/util.h"
 
 #include <Eigen/Geometry>
 
-namespace helix_rod {
-
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
+namespace helix_rod::core {
 
 double straightnessDeviation(const HelixBranch& b) { return HelixShape(b).straightnessDeviation(); }
 
@@ -88,4 +85,4 @@ std::size_t pathSamples(const DrawableShape& shape, const SceneOptions& opt) {
   return plan.cylinder ? std::max<std::size_t>(opt.min_samples, 2) : plan.samples;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

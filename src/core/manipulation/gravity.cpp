@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 
-namespace helix_rod {
+#include "helix_rod/util.h"
+
+namespace helix_rod::core {
 
 GravityEstimate gravityEstimate(const core::RodParameters& rod, double density, double g, double bound) {
   GravityEstimate out;
@@ -21,7 +23,6 @@ GravityEstimate gravityEstimate(const core::RodParameters& rod, double density, 
     out.note = "no density given: gravity not estimated";
     return out;
   }
-  constexpr double kPi = 3.14159265358979323846;
   const double A = stiffness(rod).A, L = rod.length, d = rod.diameter;
   out.given = true;
   out.weight_per_length = density * g * kPi * d * d / 4.0;
@@ -45,4 +46,4 @@ void applyGravity(const GravityEstimate& g, RodReport* r) {
   r->gravity_sag = !g.given ? 0.0 : r->boundary == Boundary::BOTH_CLAMPED ? g.sag_held : g.sag_cantilever;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core

@@ -2,6 +2,7 @@
 #include "helix_rod/stability/clamped_stability.h"
 
 #include "helix_rod/equilibria/clamped_search.h"
+#include "helix_rod/util.h"
 
 #include <Eigen/Dense>
 #include <Eigen/SVD>
@@ -12,15 +13,9 @@
 
 #include "verdict.h"
 
-namespace helix_rod {
+namespace helix_rod::core {
 
 namespace {
-
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
-}
 
 StabilityVerdict unknownVerdict(StabilityBoundary boundary, const std::string& why) {
   StabilityVerdict v;
@@ -590,4 +585,4 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
   return out;
 }
 
-}  // namespace helix_rod
+}  // namespace helix_rod::core
