@@ -2,38 +2,50 @@
 """The manipulation demo's gripper (launch/manipulation_demo.launch): a rod held between a fixed base and a gripper
 that this script moves in tf; helix_rod_node follows the gripper (~grip_frame) and answers "what if" questions.
 
-1. The gripper holds the rod straight: its tip at (L, 0, 0) of the base, the base's orientation.
-2. ~preview_tip_path: the straight gripper motion to the goal (~goal, in L) from the node's held equilibrium,
-   published on the node's ~preview: where it snaps or passes near-neutral shapes (the red and orange rods and
-   marks show where) it is not safe, so it is not done.
-3. ~plan_tip_path to the same goal: a gripper path that never snaps (the green rods on ~planned_rods), previewed
-   safe by ~preview_tip_path.
-4. The gripper follows the plan in tf, pose by pose (exactly the poses previewed: a step cut into finer steps is a
-   different path for the rod, e.g. from the straight rod, whose first step picks the branch), and the rod follows
-   the gripper: every configuration the node publishes is checked (its tip on the gripper's pose, stable, no
-   snap); at the end the rod rests in the planned goal equilibrium. With ~loops 0 (rviz) it goes back along the reversed plan, previewed safe too, and again.
+1. start: the gripper carries the rod from straight (tip at (L, 0, 0) of the base, the base's orientation) to the
+   start pose (~start, the base's orientation) along an approach that picks the branch without a snap: ~via_steps
+   straight steps to ~via, then ~start_steps straight steps to ~start. The node follows the gripper in tf; every
+   configuration it publishes on the way is checked (its tip on the gripper's pose, stable, no snap).
+2. preview: ~preview_tip_path of the straight gripper motion from the start pose to the goal pose (~goal turned by
+   ~goal_rotation; position and orientation interpolated, ~steps poses) from the node's held equilibrium, published
+   on the node's ~preview (red rods and a mark where it snaps). It must snap, releasing more than ~min_snap_energy:
+   else the demo has nothing to show and fails (exit 1). It is not done.
+3. plan: ~plan_tip_path to the goal pose from the node's held equilibrium: a gripper path that never snaps (the
+   green rods on ~planned_rods), previewed safe by ~preview_tip_path.
+4. following: the gripper follows the plan in tf, pose by pose (exactly the poses previewed: a step cut into finer
+   steps is a different path for the rod), and the rod follows the gripper: every configuration the node publishes
+   is checked (its tip on the gripper's pose, stable, no snap).
+5. goal: the rod rests in the planned goal equilibrium (its base force within 1e-6 of the plan's).
+With ~loops 0 (rviz) it goes back along the reversed plan, previewed safe too, and again from stage 2.
+
+The default start, (0.6, 0.3, 0.1) L reached via (0.8, 0, -0.2) L in 10 + 20 steps, holds the rod in its
+least-energy stable shape with m(0).z < -A/L (test/node/test_preview_tip_path.cpp and test/core/
+test_manipulation_preview.cpp take the same one; the straight approach would end in its other shape of equal energy).
+Its gripper turned about z by -1.5 rad (the default goal) in 40 steps snaps at pose 7 of 40, releasing about
+0.19 J, while the planner finds a path that does not snap.
 
 The gripper's own frame is not the rod's material frame: its z axis points along the rod out of the tip (a
 common tool-frame convention), and a static transform (~grip_frame_adapter in the launch file, as the README shows)
 gives the frame the node follows, whose x axis is the tangent out of the rod's end. This script broadcasts
 ~world -> ~gripper so that the adapted frame is at the wanted tip pose: gripper = wanted * adapter^-1.
 
-Private parameters (SI units; positions in units of L):
+Private parameters (SI units; positions in units of L, in the base frame):
   ~node [-] the rod's node ("helix_rod");  ~world [-] the fixed frame ("world");  ~gripper [-] the gripper's frame
-  ("gripper");  ~adapter_rpy [rad] gripper -> grip_frame rotation ([0, -pi/2, 0]);  ~goal [L] ([0.7, 0.2, 0.0]);
-  ~goal_rotation [rad] rotation vector of the goal's frame ([0, 0, 0]);  ~steps [-] poses of the straight preview
-  (5);  ~rate [Hz] gripper steps a second (10);  ~hold [s] pause after each
-  stage (0);  ~loops [-] 0: forever (back and forth), else that many (1);  ~timeout [s] wait for one answer (10);
-  ~print [-] print every step (false);  ~stop_after [-] a stage name (start, preview, plan, following, goal): stay
-  there, the gripper held, until shut down (scripts/manipulation_strip.sh takes its pictures so; "": run on).
+  ("gripper");  ~adapter_rpy [rad] gripper -> grip_frame rotation ([0, -pi/2, 0]);
+  ~start [L] the start tip position, the base's orientation ([0.6, 0.3, 0.1]);  ~via [L] the approach's waypoint
+  ([0.8, 0.0, -0.2]);  ~via_steps [-] straight steps from the straight rod to ~via (10; 0: no waypoint);
+  ~start_steps [-] straight steps from there to ~start (20);
+  ~goal [L] the goal tip position (empty: ~start);  ~goal_rotation [rad] rotation vector of the goal's frame
+  ([0, 0, -1.5]);  ~steps [-] poses of the straight preview (40);  ~min_snap_energy [J] the preview's snap must
+  release more (1e-3);
+  ~rate [Hz] gripper steps a second (10);  ~hold [s] pause after each stage (0);  ~loops [-] 0: forever (back and
+  forth), else that many (1);  ~timeout [s] wait for one answer (10);  ~print [-] print every step (false);
+  ~stop_after [-] a stage name (start, preview, plan, following, goal): stay there, the gripper held, until shut
+  down (scripts/manipulation_strip.sh takes its pictures so; "": run on).
 Each stage prints a line "[stage] <name>: ..." .
-
-The default goal (0.7, 0.2, 0) L is one for which the straight gripper motion in ~steps 5 from the straight rod
-snaps, at its first pose, and the planner finds a path that does not (in about 0.15 s). The issue's example
-(0.8, 0.1, 0) L no longer snaps in 5 steps: its straight motion only passes near-neutral shapes next to the
-straight rod (margins below 1e-3: not safe, but no snap), so it would not show a snap in red.
-Exit status: 0 when every stage did what it says; 1 when one did not (the preview fails, no plan, the plan is not
-safe, the rod did not follow); 2 on invalid parameters.
+Exit status: 0 when every stage did what it says; 1 when one did not (the approach snapped or was not stable, the
+preview failed or did not snap, no plan, the plan is not safe, the rod did not follow); 2 on invalid parameters
+(among them a start, via or goal at or beyond the rod's reach).
 """
 import math
 import sys
@@ -220,26 +232,42 @@ class Demo:
         self.world = str(rospy.get_param("~world", "world"))
         self.gripper_frame = str(rospy.get_param("~gripper", "gripper"))
         rpy = [float(x) for x in rospy.get_param("~adapter_rpy", [0.0, -math.pi / 2, 0.0])]
-        goal = [float(x) for x in rospy.get_param("~goal", [0.7, 0.2, 0.0])]
-        rot = [float(x) for x in rospy.get_param("~goal_rotation", [0.0, 0.0, 0.0])]
-        self.steps = int(rospy.get_param("~steps", 5))
+        start = [float(x) for x in rospy.get_param("~start", [0.6, 0.3, 0.1])]
+        via = [float(x) for x in rospy.get_param("~via", [0.8, 0.0, -0.2])]
+        self.via_steps = int(rospy.get_param("~via_steps", 10))
+        self.start_steps = int(rospy.get_param("~start_steps", 20))
+        goal = rospy.get_param("~goal", [])
+        goal = [float(x) for x in goal] if goal not in ("", None) and len(goal) > 0 else list(start)
+        rot = [float(x) for x in rospy.get_param("~goal_rotation", [0.0, 0.0, -1.5])]
+        self.steps = int(rospy.get_param("~steps", 40))
+        self.min_snap_energy = float(rospy.get_param("~min_snap_energy", 1e-3))
         self.rate = float(rospy.get_param("~rate", 10.0))
         self.hold = float(rospy.get_param("~hold", 0.0))
         self.loops = int(rospy.get_param("~loops", 1))
         self.timeout = float(rospy.get_param("~timeout", 10.0))
         self.printing = bool(rospy.get_param("~print", False))
         self.stop_after = str(rospy.get_param("~stop_after", ""))
+        try:
+            E = float(rospy.get_param(self.node + "/youngs_modulus"))
+            d = float(rospy.get_param(self.node + "/diameter"))
+            self.A = E * math.pi * d ** 4 / 64.0
+        except (KeyError, ValueError, TypeError):
+            self.A = 0.0  # not reported
         if self.stop_after not in ("", "start", "preview", "plan", "following", "goal"):
             raise BadParameter("~stop_after: start, preview, plan, following, goal or empty")
-        if len(rpy) != 3 or len(goal) != 3 or len(rot) != 3:
-            raise BadParameter("~adapter_rpy, ~goal and ~goal_rotation need 3 values each")
-        if not (self.L > 0 and self.steps >= 1 and self.rate > 0 and self.hold >= 0 and self.loops >= 0 and
-                self.timeout > 0):
-            raise BadParameter("need steps >= 1, rate > 0, hold >= 0, loops >= 0, timeout > 0")
-        if not math.sqrt(sum(g * g for g in goal)) < 1.0:
-            raise BadParameter("the goal must lie within the rod's reach (|goal| < 1 L)")
+        if len(rpy) != 3 or len(start) != 3 or len(via) != 3 or len(goal) != 3 or len(rot) != 3:
+            raise BadParameter("~adapter_rpy, ~start, ~via, ~goal and ~goal_rotation need 3 values each")
+        if not (self.L > 0 and self.steps >= 1 and self.via_steps >= 0 and self.start_steps >= 1 and self.rate > 0
+                and self.hold >= 0 and self.loops >= 0 and self.timeout > 0 and self.min_snap_energy >= 0):
+            raise BadParameter("need steps >= 1, via_steps >= 0, start_steps >= 1, rate > 0, hold >= 0, loops >= 0, "
+                               "timeout > 0, min_snap_energy >= 0")
+        for name, p in (("goal", goal), ("start", start), ("via", via)):
+            if not math.sqrt(sum(g * g for g in p)) < 1.0:
+                raise BadParameter("the %s must lie within the rod's reach (|%s| < 1 L)" % (name, name))
         self.adapter = Pose((0, 0, 0), from_rpy(*rpy))
         self.straight = Pose((self.L, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+        self.start = Pose(tuple(self.L * g for g in start), (0.0, 0.0, 0.0, 1.0))
+        self.via = Pose(tuple(self.L * g for g in via), (0.0, 0.0, 0.0, 1.0))
         self.goal = Pose(tuple(self.L * g for g in goal), from_rotation_vector(rot))
 
     def setup(self):
@@ -258,14 +286,15 @@ class Demo:
         self.preview = rospy.ServiceProxy(self.node + "/preview_tip_path", PreviewTipPath)
         self.plan = rospy.ServiceProxy(self.node + "/plan_tip_path", PlanTipPath)
 
-    def go(self, tip, what):
-        """Moves the gripper to @p tip and waits until the node holds the rod there; checks the answer."""
+    def go(self, tip, what, allow_snap=False):
+        """Moves the gripper to @p tip and waits until the node holds the rod there; checks the answer (stable, no
+        snap unless @p allow_snap)."""
         since = self.answers.count()
         self.gripper.move(tip)
         c = self.answers.wait(tip, self.L, since, self.timeout)
         if c is None:
             raise Failed("%s: the node did not hold the tip at the gripper's pose within %.1f s" % (what, self.timeout))
-        if c.status in (2, 3) or c.snapped or c.stability != RodConfiguration.STABLE and c.status != 1:
+        if c.status in (2, 3) or (c.snapped and not allow_snap) or c.stability != RodConfiguration.STABLE and c.status != 1:
             raise Failed("%s: %s, %s%s: %s" % (what, STATUS.get(c.status, c.status), "snapped, " if c.snapped else "",
                                               "stability %d" % c.stability, c.message))
         return c
@@ -292,19 +321,45 @@ class Demo:
         return res
 
     def straight_preview(self, start):
+        """Previews the straight gripper motion from @p start to the goal from the held equilibrium (published):
+        it must snap, releasing more than ~min_snap_energy, else Failed."""
         poses = [start.lerp(self.goal, (i + 1.0) / self.steps) for i in range(self.steps)]
         res = self.previewed(poses, True, "the straight gripper motion")
-        if res.snap_indices:
-            i = res.snap_indices[0]
-            energy = ("releasing %.4g J" % res.energy_released[0] if res.snap_same_pose[0] else
-                      "jumping to another shape (its energy is known at the pose only, not at the fold's)")
-            self.stage("preview: the straight gripper motion snaps at pose %d of %d (path fraction %.3f), %s; %d "
-                       "snaps in all; not done" % (i + 1, self.steps, (i + 1.0) / self.steps, energy,
-                                                   len(res.snap_indices)))
-        elif not res.safe:
-            self.stage("preview: the straight gripper motion does not snap but is not safe (%s); not done" % res.reason)
-        else:
-            self.stage("preview: the straight gripper motion is safe")
+        if not res.snap_indices:
+            raise Failed("the straight gripper motion to the goal does not snap (%s), so the demo has nothing to "
+                         "show" % ("it is safe" if res.safe else "not safe: " + res.reason))
+        i = res.snap_indices[0]
+        if not res.snap_same_pose[0]:
+            raise Failed("the straight gripper motion jumps to another shape at pose %d of %d, but its energy is "
+                         "known at the pose only, not at the fold's: not the well-separated snap to show" % (
+                             i + 1, self.steps))
+        if not res.energy_released[0] > self.min_snap_energy:
+            raise Failed("the straight gripper motion snaps at pose %d of %d releasing only %.3g J (<= %.3g J): "
+                         "not a well-separated snap" % (i + 1, self.steps, res.energy_released[0],
+                                                         self.min_snap_energy))
+        self.stage("preview: the straight gripper motion snaps at pose %d of %d (path fraction %.3f), releasing "
+                   "%.4g J; %d snaps in all; not done" % (i + 1, self.steps, (i + 1.0) / self.steps,
+                                                          res.energy_released[0], len(res.snap_indices)))
+
+    def approach(self):
+        """Carries the rod from straight to the start pose (via ~via), every configuration checked."""
+        poses = [self.straight]
+        if self.via_steps > 0:
+            poses += [self.straight.lerp(self.via, (i + 1.0) / self.via_steps) for i in range(self.via_steps)]
+        poses += [poses[-1].lerp(self.start, (i + 1.0) / self.start_steps) for i in range(self.start_steps)]
+        # The first step from the straight rod buckles it: pushed in, the straight rod has no stable neighbour but
+        # the buckled shapes, and the node reports taking one as a snap from the straight rod (its margin tells how
+        # near-neutral they are; test_preview_tip_path.cpp's approach is the same). Every pose after it is checked.
+        first = self.go(poses[1], "the approach, step 1 (buckling the straight rod)", allow_snap=True)
+        c, k = self.follow(poses[1:], "the approach", done=1)
+        m = c.base_wrench.torque
+        branch = (", m(0).z = %.3f A/L" % (m.z * self.L / self.A)) if self.A > 0 else ""
+        self.stage("start: the gripper carried the rod from straight to the start (%.2f, %.2f, %.2f) L in %d steps, "
+                   "(the first buckles the straight rod%s, margin %.2g), every one after it stable without a snap; "
+                   "the rod rests at margin %.3f, energy %.4g J%s" % (
+                       self.start.p[0] / self.L, self.start.p[1] / self.L, self.start.p[2] / self.L, k,
+                       ", reported as a snap" if first.snapped else "", first.stability_margin,
+                       c.stability_margin, c.energy, branch))
 
     def planned(self, goal, what):
         req = PlanTipPathRequest()
@@ -320,9 +375,10 @@ class Demo:
             raise Failed("%s: the plan is not previewed safe: %s" % (what, check.reason))
         return res, poses
 
-    def follow(self, poses, what):
+    def follow(self, poses, what, done=0):
+        """Moves the gripper along poses[1:] (@p done steps of @p what before poses[0], for the numbering)."""
         r = rospy.Rate(self.rate)
-        c, k, n = None, 0, len(poses) - 1
+        c, k, n = None, done, done + len(poses) - 1
         for tip in poses[1:]:
             c = self.go(tip, "%s, step %d" % (what, k + 1))
             k += 1
@@ -339,11 +395,11 @@ class Demo:
 
     def run(self):
         self.setup()
-        self.go(self.straight, "the straight start")
-        self.stage("start: the gripper holds the rod straight")
+        self.go(self.straight, "the straight rod")
+        self.approach()
         loop = 0
         while not rospy.is_shutdown() and (self.loops == 0 or loop < self.loops):
-            self.straight_preview(self.straight)
+            self.straight_preview(self.start)
             res, poses = self.planned(self.goal, "the plan to the goal")
             self.stage("plan: %s; %d gripper poses, goal equilibrium %d of %d, planning %.3f s, previewed safe" % (
                 "direct chart segment" if res.direct else "OMPL search", len(poses), res.goal_index,
@@ -365,7 +421,7 @@ class Demo:
             if not check.safe:
                 raise Failed("the reversed plan is not safe: %s" % check.reason)
             self.follow(back, "back")
-            self.stage("back at the straight start")
+            self.stage("back at the start")
         say("manipulation demo done: %d loops" % loop)
 
 

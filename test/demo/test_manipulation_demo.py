@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """The headless manipulation demo as a user runs it: `bash scripts/run_manipulation_demo.sh` without a DISPLAY (here
 with --no-build, in the workspace under test) must end by itself with exit status 0 and without an error banner
-("has died", "REQUIRED process", a traceback), after every stage it prints: the straight gripper motion previewed
-(for the default goal (0.7, 0.2, 0) L in 5 steps from the straight rod it snaps at its first pose), the plan
-(previewed safe), the gripper half way and at the goal with the rod in the planned goal equilibrium. A goal beyond
-the rod's reach must fail (exit 2).
+("has died", "REQUIRED process", a traceback), after every stage it prints: the rod carried from straight to the
+start (0.6, 0.3, 0.1) L without a snap, on its branch with m(0).z < -A/L; the straight gripper motion previewed
+(the default goal, the start turned by -1.5 rad about z, in 40 steps: it snaps at an interior pose, releasing more
+than 1e-3 J); the plan (previewed safe); the gripper half way and at the goal with the rod in the planned goal
+equilibrium. A goal beyond the rod's reach must fail (exit 2).
 """
 import os
 import re
@@ -35,7 +36,13 @@ class TestManipulationDemo(unittest.TestCase):
             self.assertNotIn(banner, out, "error banner %r in the output:\n%s" % (banner, out))
         stages = [l.split("[stage] ", 1)[1] for l in out.splitlines() if "[stage] " in l]
         self.assertEqual([s.split(":", 1)[0] for s in stages], ["start", "preview", "plan", "following", "goal"], out)
-        self.assertTrue(stages[1].startswith("preview: the straight gripper motion snaps at pose 1 of 5 "), stages[1])
+        m = re.search(r"every one after it stable without a snap.*m\(0\)\.z = (\S+) A/L", stages[0])
+        self.assertTrue(m, stages[0])
+        self.assertLess(float(m.group(1)), -1.0, "the approach ended on another branch: " + stages[0])
+        m = re.search(r"^preview: the straight gripper motion snaps at pose (\d+) of 40 .*releasing (\S+) J", stages[1])
+        self.assertTrue(m, stages[1])
+        self.assertGreater(int(m.group(1)), 2, "not an interior snap: " + stages[1])
+        self.assertGreater(float(m.group(2)), 1e-3, "not a well-separated snap: " + stages[1])
         self.assertIn("previewed safe", stages[2])
         m = re.search(r"base force within (\S+) N of the plan's", stages[4])
         self.assertTrue(m, stages[4])
