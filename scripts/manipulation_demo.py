@@ -57,6 +57,7 @@ from geometry_msgs.msg import PoseStamped, TransformStamped
 from helix_rod.msg import RodConfiguration
 from helix_rod.srv import PlanTipPath, PlanTipPathRequest, PreviewTipPath, PreviewTipPathRequest
 from nav_msgs.msg import Path
+from visualization_msgs.msg import Marker, MarkerArray
 
 STATUS = {0: "OK", 1: "STRAIGHT", 2: "NO_EQUILIBRIUM", 3: "INVALID_INPUT", 4: "PURE_COUPLE", 5: "GENERAL"}
 
@@ -284,6 +285,7 @@ class Demo:
         for srv in ("preview_tip_path", "plan_tip_path"):
             rospy.wait_for_service(self.node + "/" + srv, timeout=self.timeout)
         self.preview = rospy.ServiceProxy(self.node + "/preview_tip_path", PreviewTipPath)
+        self.snap_pub = rospy.Publisher("~snap", MarkerArray, queue_size=1, latch=True)
         self.plan = rospy.ServiceProxy(self.node + "/plan_tip_path", PlanTipPath)
 
     def go(self, tip, what, allow_snap=False):
@@ -337,9 +339,32 @@ class Demo:
             raise Failed("the straight gripper motion snaps at pose %d of %d releasing only %.3g J (<= %.3g J): "
                          "not a well-separated snap" % (i + 1, self.steps, res.energy_released[0],
                                                          self.min_snap_energy))
+        self.mark_snap(res.configurations[i], "snaps at pose %d of %d: %.3g J" % (i + 1, self.steps,
+                                                                             res.energy_released[0]))
         self.stage("preview: the straight gripper motion snaps at pose %d of %d (path fraction %.3f), releasing "
                    "%.4g J; %d snaps in all; not done" % (i + 1, self.steps, (i + 1.0) / self.steps,
                                                           res.energy_released[0], len(res.snap_indices)))
+
+    def mark_snap(self, c, text):
+        """~snap (latched): a red sphere at the tip pose where the previewed motion snaps and a label, larger than
+        the node's own mark on ~preview (which the gripper's axes hide when the tip only turns)."""
+        arr = MarkerArray()
+        for i, kind in enumerate((Marker.SPHERE, Marker.TEXT_VIEW_FACING)):
+            m = Marker()
+            m.header.frame_id, m.header.stamp = self.base, rospy.Time.now()
+            m.ns, m.id, m.type, m.action = "snap", i, kind, Marker.ADD
+            q = c.tip_pose.position
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = q.x, q.y, q.z
+            m.pose.orientation.w = 1.0
+            if kind == Marker.SPHERE:
+                m.scale.x = m.scale.y = m.scale.z = 0.04 * self.L
+            else:
+                m.pose.position.z += 0.12 * self.L
+                m.scale.z = 0.05 * self.L
+                m.text = text
+            m.color.r, m.color.g, m.color.b, m.color.a = 0.9, 0.1, 0.1, 0.9
+            arr.markers.append(m)
+        self.snap_pub.publish(arr)
 
     def approach(self):
         """Carries the rod from straight to the start pose (via ~via), every configuration checked."""
