@@ -379,7 +379,7 @@ class Demo:
         c, k = self.follow(poses[1:], "the approach", done=1)
         m = c.base_wrench.torque
         branch = (", m(0).z = %.3f A/L" % (m.z * self.L / self.A)) if self.A > 0 else ""
-        self.stage("start: the gripper carried the rod from straight to the start (%.2f, %.2f, %.2f) L in %d steps, "
+        self.stage("start: the gripper carried the rod from straight to the start (%.2f, %.2f, %.2f) L in %d steps "
                    "(the first buckles the straight rod%s, margin %.2g), every one after it stable without a snap; "
                    "the rod rests at margin %.3f, energy %.4g J%s" % (
                        self.start.p[0] / self.L, self.start.p[1] / self.L, self.start.p[2] / self.L, k,
