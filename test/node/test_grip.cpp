@@ -277,6 +277,13 @@ TEST_F(GripTest, TheRodFollowsAGripperMovingInTfWhileTheBaseMovesToo) {
 TEST_F(GripTest, ALookupThatFailsKeepsTheRodAndIsReported) {
   const Pose base = movingBase(10), rel = gripperInBase(10);
   frames->set(base, compose(base, rel));
+  // Let the node finish what it follows (on a loaded machine it may still be answering earlier poses): no new
+  // configuration for 0.5 s, at most 10 s.
+  for (int i = 0; i < 20; ++i) {
+    const std::size_t n = configCount();
+    ros::WallDuration(0.5).sleep();
+    if (configCount() == n) break;
+  }
   const auto latched = ros::topic::waitForMessage<RodConfiguration>("/helix_rod/configuration", nh_, ros::Duration(10));
   ASSERT_TRUE(latched != nullptr);
   const std::size_t since = configCount(), dsince = diagCount();
