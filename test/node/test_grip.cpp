@@ -286,11 +286,20 @@ TEST_F(GripTest, ALookupThatFailsKeepsTheRodAndIsReported) {
   }
   const auto latched = ros::topic::waitForMessage<RodConfiguration>("/helix_rod/configuration", nh_, ros::Duration(10));
   ASSERT_TRUE(latched != nullptr);
+  // The latched configuration reaches this fixture's own subscriber too (asynchronously): counted before `since`.
+  RodConfiguration mine;
+  ASSERT_TRUE(waitFor(0, 10.0, &mine,
+                      [&](const RodConfiguration& c) { return c.header.stamp == latched->header.stamp; }));
   const std::size_t since = configCount(), dsince = diagCount();
   ASSERT_TRUE(setGripFrame("no_such_gripper"));
   EXPECT_TRUE(waitWarning(dsince, "no_such_gripper")) << "no warning on /diagnostics for the failed lookup";
   ros::WallDuration(0.5).sleep();
-  EXPECT_EQ(configCount(), since) << "a failed lookup published a configuration";
+  // No new configuration: anything received since is the latched one again.
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (std::size_t i = since; i < configs_.size(); ++i)
+      EXPECT_EQ(configs_[i].header.stamp, latched->header.stamp) << "a failed lookup published a configuration";
+  }
   const auto still = ros::topic::waitForMessage<RodConfiguration>("/helix_rod/configuration", nh_, ros::Duration(10));
   ASSERT_TRUE(still != nullptr);
   EXPECT_EQ(still->header.stamp, latched->header.stamp);
