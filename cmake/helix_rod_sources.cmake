@@ -68,10 +68,11 @@ function(helix_rod_core_libraries)
   add_library(helix_rod_core ${ARGN} ${HELIX_ROD_CORE_SOURCES})
   target_include_directories(helix_rod_core PUBLIC ${HELIX_ROD_ROOT}/include)
   target_include_directories(helix_rod_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR})
-  # Eigen's heap allocator the way Debian's libompl was built (hand-aligned, the original pointer stored before the
-  # block): a process that loads libompl (the node, the planner's tests) shares Eigen's inline functions with it, and an
-  # allocation by one build freed by the other must agree (ASan saw std::malloc'd blocks freed by the hand-aligned free).
-  target_compile_definitions(helix_rod_core PUBLIC EIGEN_MALLOC_ALREADY_ALIGNED=0)
+  # Eigen's heap blocks from plain malloc/free, as in Debian's libompl: a process that loads libompl (the node, the
+  # planner's tests) shares Eigen's inline functions with it, so both must allocate and free alike. Eigen would switch to
+  # its hand-aligned allocator under AddressSanitizer (__SANITIZE_ADDRESS__), and ASan then saw libompl's std::malloc'd
+  # blocks freed the hand-aligned way. glibc's malloc is 16-byte aligned on x86-64, all Eigen needs without AVX.
+  target_compile_definitions(helix_rod_core PUBLIC EIGEN_MALLOC_ALREADY_ALIGNED=1)
   target_link_libraries(helix_rod_core GSL::gsl GSL::gslcblas)
   add_library(helix_rod_reference ${ARGN} ${HELIX_ROD_REFERENCE_SOURCES})
   target_link_libraries(helix_rod_reference helix_rod_core)
