@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.10)
 project(helix_rod)
+# Our shared libraries call their own instances of header templates (Eigen's): libompl, loaded by the node, exports
+# weak Eigen instances built with other settings, and without this the dynamic linker may bind our calls to them
+# (under ASan + UBSan: JacobiSVD and the aligned free of another build's objects).
+set(CMAKE_SHARED_LINKER_FLAGS "${CMAKE_SHARED_LINKER_FLAGS} -Wl,-Bsymbolic-functions")
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
