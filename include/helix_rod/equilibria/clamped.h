@@ -240,6 +240,10 @@ struct ClampedOptions {
   /// Newton's Jacobians from the chart's derivative (ClampedJacobian) where the chart is regular; false: forward
   /// differences and Broyden updates only (the solver before it, for cross-checks and benchmarks).
   bool exact_jacobian = true;
+  /// Where the exact Jacobian is not available (near a degenerate form of the chart, e.g. a planar rod), central
+  /// differences instead of forward ones: accurate in the small singular directions of a stiff rod's Jacobian (the
+  /// search's own Newton and its fallback's continuations use them; false keeps the continuation as it was tuned).
+  bool central_differences = false;
 };
 
 /// The answer to one clamped problem: the selected equilibrium and every other one the search found.

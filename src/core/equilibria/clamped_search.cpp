@@ -734,6 +734,7 @@ void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptio
   inner.neighbour_fallback = false;
   ClampedOptions co;
   co.find_others = false;
+  co.central_differences = true;
   std::vector<Vec3> probes = {0.75 * target.position, 0.5 * target.position, 0.25 * target.position};
   for (int axis = 0; axis < 3; ++axis)
     for (double sign : {1.0, -1.0}) probes.push_back(target.position + sign * 0.2 * L * Vec3::Unit(axis));
@@ -768,6 +769,7 @@ void neighbourLoads(const Rod& rod, const Vec3& force, const Vec3& torque, const
   inner.neighbour_fallback = false;
   ClampedOptions co;
   co.find_others = false;
+  co.central_differences = true;
   for (double f : {0.75, 0.5, 0.25}) {
     const ClampedSearchResult near = searchClampedWrench(rod, f * force, f * torque, inner);
     res->evaluations += near.evaluations;

@@ -76,6 +76,10 @@ struct PathProblem {
   /// path): the solutions form circles, the Jacobian has a null direction; Newton then takes the minimum-norm step
   /// in the other directions and fixes the gauge (gauge()).
   bool symmetric = false;
+  /// Where the exact Jacobian is not available, central differences instead of forward ones (fdJacobian): the
+  /// search's Newton at a fixed target. Forward differences stay the continuations' (their step control and fold
+  /// detection were tuned with them).
+  bool central = false;
   /// Rotate x about the x axis to the member of its circle with m(0).y = 0, m(0).z >= 0 (symmetric problems).
   virtual void gauge(VecN<N>*) const {}
   virtual ~PathProblem() = default;
@@ -259,21 +263,29 @@ bool solveLinear(const MatN<N>& J, const VecN<N>& b, VecN<N>* d, bool* singular 
   return d->allFinite();
 }
 
-/// The Jacobian of R at x (R0 = R(x; t)): exact, from the chart's derivative (residualJacobian), or by forward
-/// differences where that is not available (near a degenerate form of the chart). The name is the search's entry point
-/// (it keeps calling it) from before the chart had a derivative.
+/// The Jacobian of R at x (R0 = R(x; t)): exact, from the chart's derivative (residualJacobian), or by differences
+/// where that is not available (near a degenerate form of the chart, e.g. every planar rod: its orbit passes through
+/// the axis): forward, or central when P.central. A stiff rod (tension, near the homoclinic orbit) has a pose Jacobian
+/// whose small singular values are ~1e-7 of its largest, below a forward difference's error, and Newton stalls short
+/// of a true equilibrium there (issue 15: the planar energy minimiser at (0, 0.9, 0) L, 5.9299 J, stalled at |R| =
+/// 2e-7; central differences converge in 3 steps). The name is the search's entry point (it keeps calling it) from
+/// before the chart had a derivative.
 template <int N>
 bool fdJacobian(const PathProblem<N>& P, const VecN<N>& x, double t, const VecN<N>& R0, MatN<N>* J) {
   VecN<N> R;
   if (P.residualJacobian(x, t, &R, J)) return true;
   ClampedRod ch;
   for (int j = 0; j < N; ++j) {
-    VecN<N> xp = x;
+    VecN<N> xp = x, xm = x;
     const double h = 1e-7 * std::max(1.0, std::fabs(x[j]));
     xp[j] += h;
-    VecN<N> Rp;
+    VecN<N> Rp, Rm = R0;
     if (!P.residual(xp, t, &Rp, &ch)) return false;
-    J->col(j) = (Rp - R0) / (xp[j] - x[j]);
+    if (P.central) {
+      xm[j] -= h;
+      if (!P.residual(xm, t, &Rm, &ch)) return false;
+    }
+    J->col(j) = (Rp - Rm) / (xp[j] - xm[j]);
   }
   return J->allFinite();
 }
@@ -659,6 +671,7 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
   WrenchProblem P;
   P.rod = rod;
   P.exact = opt.exact_jacobian;
+  P.central = opt.central_differences;
   P.F0 = F0;
   P.M0 = M0;
   P.F1 = F;
@@ -779,6 +792,7 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   PoseProblem P;
   P.rod = rod;
   P.exact = opt.exact_jacobian;
+  P.central = opt.central_differences;
   P.r0 = from.position;
   P.q0 = from.orientation.normalized();
   P.r1 = tip.position;
@@ -947,6 +961,7 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
   WrenchProblem P;
   P.rod = rod;
   P.exact = opt.exact_jacobian;
+  P.central = opt.central_differences;
   P.F0 = P.F1 = F0;
   P.M0 = P.M1 = M0;
   // At t = 0 the path's load is the previous equilibrium's own: R = 0 exactly (its tip_moment is m0 - r(L) x n).
@@ -1013,6 +1028,7 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
   PoseProblem P;
   P.rod = rod;
   P.exact = opt.exact_jacobian;
+  P.central = opt.central_differences;
   P.r0 = P.r1 = previous.tip_pose.position;
   P.q0 = P.q1 = previous.tip_pose.orientation;
   start.chart = previous.rod;
@@ -1041,6 +1057,7 @@ PoseProblem fixedPose(const Rod& rod, const Pose& tip, bool symmetric) {
   P.r0 = P.r1 = tip.position;
   P.q0 = P.q1 = tip.orientation.normalized();
   P.symmetric = symmetric;
+  P.central = true;
   return P;
 }
 
@@ -1050,6 +1067,7 @@ WrenchProblem fixedWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool sym
   P.F0 = P.F1 = F;
   P.M0 = P.M1 = M;
   P.symmetric = symmetric;
+  P.central = true;
   return P;
 }
 
