@@ -6,6 +6,9 @@
 // bench/search_coverage (docs/clamped.md).
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -227,6 +230,92 @@ TEST(ClampedSearch, TheFirstPoseNextToTheStraightRodIsAStableEquilibrium) {
   for (const ClampedEquilibrium& e : sol.others)
     stable += clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE;
   EXPECT_GE(stable, 1) << "the others hold the rest of the stable ones";
+}
+
+/// The least elastic energy [in units of A/L] of a planar rod of unit length, clamped at the origin along +x and at
+/// (x, y) along +x: N straight segments of angles theta_i, joint energies (Delta theta)^2 / (2 l) (l = h inside, h/2
+/// at the clamps), the tip position a constraint (Lagrange multipliers), Newton from a half-sine bump of the tangent
+/// angle. An independent discretisation (no chart, no ODE); O(1/N^2) in the energy.
+double discretePlanarEnergy(double x, double y, int N, double bump) {
+  const double h = 1.0 / N;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(N + 2);
+  for (int i = 0; i < N; ++i) z[i] = bump * std::sin(M_PI * (i + 0.5) * h);
+  for (int it = 0; it < 200; ++it) {
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(N + 2);
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(N + 2, N + 2);
+    auto th = [&](int i) { return i < 0 || i >= N ? 0.0 : z[i]; };
+    for (int j = 0; j <= N; ++j) {
+      const double l = (j == 0 || j == N) ? h / 2 : h, d = th(j) - th(j - 1);
+      if (j < N) g[j] += d / l, H(j, j) += 1 / l;
+      if (j > 0) g[j - 1] -= d / l, H(j - 1, j - 1) += 1 / l;
+      if (j > 0 && j < N) H(j, j - 1) -= 1 / l, H(j - 1, j) -= 1 / l;
+    }
+    double cx = 0, cy = 0;
+    for (int i = 0; i < N; ++i) {
+      const double c = std::cos(z[i]), sn = std::sin(z[i]);
+      cx += h * c, cy += h * sn;
+      g[i] += z[N] * h * sn - z[N + 1] * h * c;
+      H(i, i) += z[N] * h * c + z[N + 1] * h * sn;
+      H(i, N) += h * sn, H(N, i) += h * sn, H(i, N + 1) -= h * c, H(N + 1, i) -= h * c;
+    }
+    g[N] = -(cx - x), g[N + 1] = -(cy - y);
+    if (g.norm() < 1e-11) break;
+    Eigen::VectorXd dz = H.fullPivLu().solve(-g);
+    const double mx = dz.head(N).cwiseAbs().maxCoeff();
+    if (mx > 0.3) dz *= 0.3 / mx;
+    z += dz;
+  }
+  double E = 0;
+  for (int j = 0; j <= N; ++j) {
+    const double l = (j == 0 || j == N) ? h / 2 : h, d = (j < N ? z[j] : 0.0) - (j > 0 ? z[j - 1] : 0.0);
+    E += d * d / (2 * l);
+  }
+  return E;
+}
+
+TEST(ClampedSearch, TheStiffPlanarMinimiserBesideTheBaseIsFound) {
+  // The issue: tip at (0, 0.9, 0) L with the base's orientation has a stable equilibrium of 5.9299 J (margin
+  // +0.075). It is the planar energy minimiser: tension ~130 A/L^2, near the homoclinic orbit (k^2 = 0.99995), whose
+  // pose Jacobian has singular values 1e-7 of its largest; Newton with forward differences (the chart has no exact
+  // derivative on a planar rod) stalled at |R| = 2e-7. Independent value: a discrete planar minimisation, Richardson-
+  // extrapolated from N = 100 and 200 segments.
+  const Rod rod = steelRod();
+  const double L = rod.length, A = rod.stiffness.A;
+  const double e1 = discretePlanarEnergy(0.0, 0.9, 100, 1.7), e2 = discretePlanarEnergy(0.0, 0.9, 200, 1.7);
+  const double E_ref = (e2 + (e2 - e1) / 3.0) * A / L;
+  std::printf("[ search   ] (0, 0.9, 0) L: discrete planar minimum %.6f J (N = 100: %.6f, 200: %.6f)\n", E_ref,
+              e1 * A / L, e2 * A / L);
+  EXPECT_NEAR(E_ref, 5.9299, 2e-3) << "the issue's value";
+  const ClampedSearchResult r = searchClampedPose(rod, Pose{Vec3(0.0, 0.9 * L, 0.0), Quat::Identity()});
+  double best = 1e300, margin = 0.0;
+  for (const ClampedEquilibrium& e : r.equilibria) {
+    const StabilityVerdict v = clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED);
+    if (v.stability == Stability::STABLE && e.energy < best) best = e.energy, margin = v.margin;
+    EXPECT_LT(e.residual, 1e-9);
+  }
+  std::printf("[ search   ] (0, 0.9, 0) L: least-energy stable equilibrium found %.6f J, margin %.4f (%zu listed)\n",
+              best, margin, r.equilibria.size());
+  EXPECT_NEAR(best, E_ref, 2e-4) << "the least-energy stable equilibrium is the planar minimiser";
+  EXPECT_NEAR(margin, 0.075, 0.002);
+}
+
+TEST(ClampedSearch, ATargetOnTheAxisToRoundingIsSymmetricAndSettlesPromptly) {
+  // A tip pose computed from a chart on the axis is off it by rounding (~1e-17 L, quaternion ~3e-14); treated as not
+  // symmetric, the snap's search at it continued from circles with a new search at every leg (minutes, at the issue's
+  // (-0.5, 0, 0) L). Now it is the symmetric target, and the settle at (-0.5, 0, 0) L returns.
+  const Rod rod = steelRod();
+  const double L = rod.length;
+  EXPECT_TRUE(axisymmetricTarget(Pose{Vec3(-0.5 * L, 0.0, -5.6e-17), Quat(1.0, -1e-16, -7.9e-17, 3.2e-14)}));
+  EXPECT_FALSE(axisymmetricTarget(Pose{Vec3(-0.5 * L, 1e-9 * L, 0.0), Quat::Identity()}));
+  EXPECT_FALSE(axisymmetricTarget(Pose{Vec3(-0.5 * L, 0.0, 0.0), Quat(1.0, 0.0, 1e-9, 0.0)}));
+  const Pose tip{Vec3(-0.5 * L, 0.0, 0.0), Quat::Identity()};
+  const auto t0 = std::chrono::steady_clock::now();
+  ClampedSolution sol = solveClampedPose(rod, tip);
+  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("[ search   ] (-0.5, 0, 0) L: settled in %.2f s: %s, %s\n", seconds, toString(s.verdict.stability),
+              s.note.c_str());
+  EXPECT_TRUE(sol.ok()) << sol.message;
 }
 
 TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {

@@ -100,8 +100,14 @@ struct ClampedAtlasInfo {
 /// The atlas of @p rod's C/A (built now if not cached yet; blocks while another thread builds it).
 ClampedAtlasInfo clampedAtlasInfo(const Rod& rod);
 
-/// Whether a tip pose is on the base's x axis with an orientation that is a pure twist about x (exactly: then every
-/// rotation of a solution about x is one).
+/// Below this relative size (|r_yz| / |r| and |q_yz| / |q|) a tip pose's lateral parts are rounding: the pose is
+/// treated as symmetric (and searched exactly on the axis). A tip computed from a chart on the axis comes back with
+/// ~1e-17 L off it and its quaternion ~3e-14 off a pure twist; treated as not symmetric, every leg of a continuation
+/// from its circle was a new search (minutes).
+constexpr double kSymmetricRounding = 1e-12;
+
+/// Whether a tip pose is on the base's x axis with an orientation that is a pure twist about x (to rounding,
+/// kSymmetricRounding: then every rotation of a solution about x is one).
 bool axisymmetricTarget(const Pose& tip);
 
 /// Whether a dead tip load is exactly axial (force and moment along x: the same symmetry).

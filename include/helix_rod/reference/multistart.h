@@ -5,12 +5,12 @@
  * random base wrenches in the search box. Independent of the closed form (no chart, no atlas); used by the tests
  * and by bench/search_coverage to measure the search's completeness. ROS-free.
  *
- * Starts (seeded, deterministic): n = 200 u1^3 e1, m(0) = 40 u2^2 e2 (scaled by A/L^2, A/L; u uniform in [0, 1],
- * e uniform on the sphere): every wrench of the box can be drawn, small ones more often (where the stable
- * equilibria are). Each start is solved at a loose ODE tolerance (search), a converged one is polished at the
- * tight one (polish) and kept when its base wrench differs from every kept one by more than 1e-6 (scaled, relative)
- * — for a target with a continuous symmetry about x (axisymmetricTarget / axisymmetricLoad in clamped_search.h),
- * after turning it about x to m(0).y = 0, m(0).z >= 0.
+ * Shooting with central-difference Jacobians (stiff rods, shooting.h). Starts (seeded, deterministic): n = 200 u1^3
+ * e1, m(0) = 40 u2^2 e2 (scaled by A/L^2, A/L; u uniform in [0, 1], e uniform on the sphere): every wrench of the box
+ * can be drawn, small ones more often (where the stable equilibria are). Each start is solved at a loose ODE tolerance
+ * (search), a converged one is polished at the tight one (polish) and kept when its base wrench differs from every
+ * kept one by more than 1e-6 (scaled, relative) — for a target with a continuous symmetry about x (axisymmetricTarget
+ * / axisymmetricLoad in clamped_search.h), after turning it about x to m(0).y = 0, m(0).z >= 0.
  */
 #pragma once
 

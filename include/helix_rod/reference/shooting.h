@@ -9,8 +9,8 @@
  * scaled by A/L (moments) and A/L^2 (forces); residual
  *  - dead tip load (3 unknowns m(0)): (m(L) - M) L/A with n = F;
  *  - held tip (6 unknowns n, m(0)): ((r(L) - r_T)/L, rotation vector of Q_T^-1 Q(L)).
- * The Jacobian is by forward differences (one integration per unknown). Independent of the closed form: the
- * benchmark's baseline and a cross-check of clamped.h. ROS-free.
+ * The Jacobian is by forward differences (one integration per unknown; central, two, with central_differences).
+ * Independent of the closed form: the benchmark's baseline and a cross-check of clamped.h. ROS-free.
  */
 #pragma once
 
@@ -26,6 +26,9 @@ struct ShootingOptions {
   int max_iterations = 60;        ///< LM iterations
   double tolerance = 1e-11;       ///< on the scaled residual (inf-norm)
   bool levenberg_marquardt = true;  ///< false: Newton with backtracking
+  /// Central differences for the Jacobian (two integrations per unknown) instead of forward ones: a stiff rod's
+  /// Jacobian has singular values ~1e-7 of its largest, below a forward difference's error (the multi-start uses them).
+  bool central_differences = false;
 };
 
 struct ShootingResult {

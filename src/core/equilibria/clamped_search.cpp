@@ -699,7 +699,9 @@ ClampedAtlasInfo clampedAtlasInfo(const Rod& rod) {
 
 bool axisymmetricTarget(const Pose& tip) {
   const Quat& q = tip.orientation;
-  return tip.position.y() == 0.0 && tip.position.z() == 0.0 && q.y() == 0.0 && q.z() == 0.0;
+  const double r = tip.position.norm(), w = q.norm();
+  return std::hypot(tip.position.y(), tip.position.z()) <= kSymmetricRounding * r &&
+         std::hypot(q.y(), q.z()) <= kSymmetricRounding * w;
 }
 
 bool axisymmetricLoad(const Vec3& force, const Vec3& torque) {
@@ -735,11 +737,16 @@ void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptio
   ClampedOptions co;
   co.find_others = false;
   co.central_differences = true;
+  co.search = inner;  // a continuation that leaves a circle searches too: never the fallback again from there
   std::vector<Vec3> probes = {0.75 * target.position, 0.5 * target.position, 0.25 * target.position};
   for (int axis = 0; axis < 3; ++axis)
     for (double sign : {1.0, -1.0}) probes.push_back(target.position + sign * 0.2 * L * Vec3::Unit(axis));
+  const bool symmetric = axisymmetricTarget(target);
   for (Vec3 p : probes) {
     if (p.norm() > 0.85 * L) p *= 0.85 * L / p.norm();
+    // Not from a symmetric pose (circles of equilibria: a continuation leaving one searches at every leg); a
+    // symmetric target is reached from the probes beside its axis.
+    if (axisymmetricTarget(Pose{p, target.orientation})) continue;
     const ClampedSearchResult near = searchClampedPose(rod, Pose{p, target.orientation}, inner);
     res->evaluations += near.evaluations;
     res->starts += near.starts;
@@ -756,6 +763,14 @@ void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptio
         ok = s.ok();
         if (ok) cur = s.selected;
       }
+      if (ok && symmetric) {
+        // A member of one of the target's circles: the gauge fixed as the search's own solutions have it.
+        Vec6 x;
+        x << cur.base_force * (L * L / rod.stiffness.A), cur.base_moment * (L / rod.stiffness.A);
+        ok = clamped_internal::newtonPose(rod, target, true, &x, opt.max_iterations, &res->evaluations);
+        if (ok) cur = clamped_internal::poseEquilibrium(rod, target, true, x, &res->evaluations);
+        ok = ok && cur.ok();
+      }
       if (ok) addDistinct(rod, cur, res);
     }
   }
@@ -770,6 +785,7 @@ void neighbourLoads(const Rod& rod, const Vec3& force, const Vec3& torque, const
   ClampedOptions co;
   co.find_others = false;
   co.central_differences = true;
+  co.search = inner;  // a continuation that leaves a circle searches too: never the fallback again from there
   for (double f : {0.75, 0.5, 0.25}) {
     const ClampedSearchResult near = searchClampedWrench(rod, f * force, f * torque, inner);
     res->evaluations += near.evaluations;
@@ -806,8 +822,12 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
     return res;
   }
   const std::shared_ptr<const Atlas> atlas = atlasFor(rod);
-  const Pose target{tip.position, tip.orientation.normalized()};
+  Pose target{tip.position, tip.orientation.normalized()};
   res.symmetric = axisymmetricTarget(target);
+  if (res.symmetric) {  // onto the axis exactly (it was, to rounding)
+    target.position.y() = target.position.z() = 0.0;
+    target.orientation = Quat(target.orientation.w(), target.orientation.x(), 0.0, 0.0).normalized();
+  }
   // The target's key in the gauge whose vector is the larger for it.
   const Vec3 r = target.position / L;
   const Quat q = canonical(target.orientation);
@@ -877,7 +897,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   }
   // A tip closer than L always has a stable (energy-minimising) equilibrium: when the atlas's starts gave none, the
   // stable equilibria of neighbouring poses continued here.
-  if (opt.neighbour_fallback && target.position.norm() < L * (1.0 - 1e-9) && !res.symmetric &&
+  if (opt.neighbour_fallback && target.position.norm() < L * (1.0 - 1e-9) &&
       !anyStable(rod, res.equilibria, StabilityBoundary::BOTH_CLAMPED))
     neighbourPoses(rod, target, opt, &res);
   res.seconds = secondsSince(t0);

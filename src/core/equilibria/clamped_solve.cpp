@@ -239,7 +239,7 @@ struct PoseProblem : PathProblem<6> {
 };
 
 /// Whether a pose is on the x axis with a pure twist (invariant under rotations about x).
-bool axisymmetric(const Vec3& r, const Quat& q) { return r.y() == 0.0 && r.z() == 0.0 && q.y() == 0.0 && q.z() == 0.0; }
+bool axisymmetric(const Vec3& r, const Quat& q) { return axisymmetricTarget(Pose{r, q}); }
 
 /// J d = b by LU, or, where J is (nearly) singular, the minimum-norm least-squares solution by SVD: a symmetric
 /// problem (a tip on the x axis with a pure twist: every rotation of a solution about x is one) has a circle of

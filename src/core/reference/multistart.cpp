@@ -57,6 +57,7 @@ MultistartResult run(const Rod& rod, const MultistartOptions& opt, Solve solve) 
   search.tolerance = 100.0 * opt.search_tolerance;
   polish.ode.abs_tol = polish.ode.rel_tol = opt.polish_tolerance;
   polish.tolerance = 1e-11;
+  search.central_differences = polish.central_differences = true;  // stiff rods (shooting.h)
   for (int i = 0; i < opt.starts; ++i) {
     Vec3 n, m;
     drawStart(&g, opt, &n, &m);

@@ -49,13 +49,17 @@ ShootingResult solve(const std::function<bool(const VecN<N>&, VecN<N>*, Cosserat
     MatN<N> J;
     bool jok = true;
     for (int j = 0; j < N && jok; ++j) {
-      VecN<N> xp = x;
+      VecN<N> xp = x, xm = x;
       const double h = 1e-7 * std::max(1.0, std::fabs(x[j]));
       xp[j] += h;
-      VecN<N> Rp;
+      VecN<N> Rp, Rm = R;
       CosseratState tp;
       jok = eval(xp, &Rp, &tp);
-      J.col(j) = (Rp - R) / (xp[j] - x[j]);
+      if (jok && opt.central_differences) {
+        xm[j] -= h;
+        jok = eval(xm, &Rm, &tp);
+      }
+      J.col(j) = (Rp - Rm) / (xp[j] - xm[j]);
     }
     if (!jok || !J.allFinite()) {
       out.message = "integration failed while differencing";
