@@ -727,17 +727,25 @@ void addDistinct(const Rod& rod, ClampedEquilibrium e, ClampedSearchResult* res)
   res->equilibria.push_back(std::move(e));
 }
 
+/// The continuations of a fallback (neighbourPoses, neighbourLoads): no search of their own but where one leaves a
+/// circle, and that one (co.search, also the fallback's searches at the neighbouring targets) without the fallback;
+/// central differences where the chart has no exact derivative (stiff rods, clamped.h).
+ClampedOptions fallbackContinuation(const ClampedSearchOptions& opt) {
+  ClampedOptions co;
+  co.find_others = false;
+  co.central_differences = true;
+  co.search = opt;
+  co.search.neighbour_fallback = false;
+  return co;
+}
+
 /// The fallback of searchClampedPose (clamped_search.h): the stable equilibria the search finds at neighbouring tip
 /// poses (the target pulled towards the base by 3/4, 1/2 and 1/4, and moved by 0.2 L along +-x, +-y, +-z, kept within
 /// 0.85 L), each continued to the target along the straight pose path in legs of 0.01 L; the converged ones join @p res.
 void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptions& opt, ClampedSearchResult* res) {
   const double L = rod.length;
-  ClampedSearchOptions inner = opt;
-  inner.neighbour_fallback = false;
-  ClampedOptions co;
-  co.find_others = false;
-  co.central_differences = true;
-  co.search = inner;  // a continuation that leaves a circle searches too: never the fallback again from there
+  const ClampedOptions co = fallbackContinuation(opt);
+  const ClampedSearchOptions& inner = co.search;
   std::vector<Vec3> probes = {0.75 * target.position, 0.5 * target.position, 0.25 * target.position};
   for (int axis = 0; axis < 3; ++axis)
     for (double sign : {1.0, -1.0}) probes.push_back(target.position + sign * 0.2 * L * Vec3::Unit(axis));
@@ -780,12 +788,8 @@ void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptio
 /// direction, where fewer equilibria compete), each continued to the load in four legs.
 void neighbourLoads(const Rod& rod, const Vec3& force, const Vec3& torque, const ClampedSearchOptions& opt,
                     ClampedSearchResult* res) {
-  ClampedSearchOptions inner = opt;
-  inner.neighbour_fallback = false;
-  ClampedOptions co;
-  co.find_others = false;
-  co.central_differences = true;
-  co.search = inner;  // a continuation that leaves a circle searches too: never the fallback again from there
+  const ClampedOptions co = fallbackContinuation(opt);
+  const ClampedSearchOptions& inner = co.search;
   for (double f : {0.75, 0.5, 0.25}) {
     const ClampedSearchResult near = searchClampedWrench(rod, f * force, f * torque, inner);
     res->evaluations += near.evaluations;

@@ -238,9 +238,6 @@ struct PoseProblem : PathProblem<6> {
   }
 };
 
-/// Whether a pose is on the x axis with a pure twist (invariant under rotations about x).
-bool axisymmetric(const Vec3& r, const Quat& q) { return axisymmetricTarget(Pose{r, q}); }
-
 /// J d = b by LU, or, where J is (nearly) singular, the minimum-norm least-squares solution by SVD: a symmetric
 /// problem (a tip on the x axis with a pure twist: every rotation of a solution about x is one) has a circle of
 /// solutions and a rank-deficient Jacobian, and Newton then moves to the nearest member.
@@ -797,7 +794,7 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   P.q0 = from.orientation.normalized();
   P.r1 = tip.position;
   P.q1 = tip.orientation.normalized();
-  P.symmetric = axisymmetric(P.r0, P.q0) && axisymmetric(P.r1, P.q1);
+  P.symmetric = axisymmetricTarget(Pose{P.r0, P.q0}) && axisymmetricTarget(Pose{P.r1, P.q1});
   Point<6> start;
   double t_start = 0.0;
   std::string how;
