@@ -115,6 +115,13 @@ class ManipulationTest : public ::testing::Test {
     ros::WallDuration(0.3).sleep();
   }
 
+  // The callbacks write this fixture's members, which are destroyed before the subscribers (declared first): stop
+  // them here (shutdown() waits for a callback in flight). Without it, a /diagnostics message arriving while the
+  // fixture was torn down wrote freed memory (test_grip died with SIGSEGV on CI between two tests).
+  void TearDown() override {
+    config_sub_.shutdown();
+    diag_sub_.shutdown();
+  }
   /// ~tip_pose @p tip (base frame) and the node's answer (the configuration of the same stamp, within 20 s); with
   /// @p refusal, the node may refuse instead: then the /diagnostics warning it gives goes to @p refusal.
   bool hold(const Pose& tip, RodConfiguration* out, std::string* refusal = nullptr) {

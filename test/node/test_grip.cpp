@@ -161,6 +161,13 @@ class GripTest : public ::testing::Test {
       cv_.notify_all();
     });
   }
+  // The callbacks write this fixture's members, which are destroyed before the subscribers (declared first): stop
+  // them here (shutdown() waits for a callback in flight). Without it, a /diagnostics message arriving while the
+  // fixture was torn down wrote freed memory (test_grip died with SIGSEGV on CI between two tests).
+  void TearDown() override {
+    config_sub_.shutdown();
+    diag_sub_.shutdown();
+  }
   std::size_t configCount() {
     std::lock_guard<std::mutex> lock(mu_);
     return configs_.size();
