@@ -318,6 +318,51 @@ TEST(ClampedSearch, ATargetOnTheAxisToRoundingIsSymmetricAndSettlesPromptly) {
   EXPECT_TRUE(sol.ok()) << sol.message;
 }
 
+TEST(ClampedSearch, TheSymmetricPoseBehindTheBaseHasItsNeutralFamilies) {
+  // The (-0.5, 0, 0) L with the base's orientation: two neutrally stable families (circles about x), 10.081 J
+  // and 13.879 J by the independent multi-start. The atlas's starts give neither (Newton's basin there is
+  // under 1 % of the base wrench); the fallback continues the stable equilibria of probes pulled towards the base
+  // and moved off the axis. Every stable equilibrium of this test's own multi-start (shooting) is listed too, and
+  // the answer is a stable (neutral) equilibrium, never UNSTABLE or nothing.
+  const Rod rod = steelRod();
+  const double L = rod.length;
+  const Pose tip{Vec3(-0.5 * L, 0.0, 0.0), Quat::Identity()};
+  const ClampedSearchResult r = searchClampedPose(rod, tip);
+  ASSERT_TRUE(r.symmetric);
+  std::vector<double> neutral;
+  for (const ClampedEquilibrium& e : r.equilibria) {
+    const StabilityVerdict v = clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED);
+    if (v.stability != Stability::STABLE) continue;
+    EXPECT_EQ(v.margin, 0.0) << v.note;
+    neutral.push_back(e.energy);
+  }
+  std::sort(neutral.begin(), neutral.end());
+  std::printf("[ search   ] (-0.5, 0, 0) L: %zu listed, stable (neutral) energies", r.equilibria.size());
+  for (double E : neutral) std::printf(" %.4f", E);
+  std::printf(" J (%.0f ms)\n", 1e3 * r.seconds);
+  for (double published : {10.081, 13.879}) {
+    bool found = false;
+    for (double E : neutral) found = found || std::fabs(E - published) < 1e-3;
+    EXPECT_TRUE(found) << "the issue's neutral family at " << published << " J";
+  }
+  const search_reference::Coverage c =
+      search_reference::compare(rod, search_reference::pose("(-0.5, 0, 0) L", Vec3(-0.5, 0.0, 0.0)), 50, false);
+  std::printf("[ search   ] (-0.5, 0, 0) L: reference %d distinct; stable: both %d, reference only %d, product only %d\n",
+              c.reference, c.stable_both, c.stable_reference_only, c.stable_product_only);
+  EXPECT_EQ(c.stable_reference_only, 0);
+  EXPECT_GE(c.stable_both, 1);  // the reference finds one (else this part says nothing)
+  // The answer (the node's and the service's): the quasi-static path from the straight rod ends unstable, the rod
+  // snaps to one of the neutral families.
+  ClampedSolution sol = solveClampedPose(rod, tip);
+  ASSERT_TRUE(sol.ok()) << sol.message;
+  const SettledRod settled = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+  EXPECT_EQ(settled.verdict.stability, Stability::STABLE) << settled.note;
+  EXPECT_EQ(settled.verdict.margin, 0.0) << settled.verdict.note;
+  bool listed = false;
+  for (double E : neutral) listed = listed || std::fabs(E - sol.selected.energy) < 1e-9;
+  EXPECT_TRUE(listed) << "settled at " << sol.selected.energy << " J";
+}
+
 TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {
   // A chart of the steel rod (d = 2 mm) whose parts about 0.78 L apart along it come 1.76 mm close: the node's
   // adaptive samples (chord deviation 0.01 d) miss it point by point (2.0 mm); curveSelfContact finds it, and its

@@ -742,19 +742,22 @@ ClampedOptions fallbackContinuation(const ClampedSearchOptions& opt) {
 /// The fallback of searchClampedPose (clamped_search.h): the stable equilibria the search finds at neighbouring tip
 /// poses (the target pulled towards the base by 3/4, 1/2 and 1/4, and moved by 0.2 L along +-x, +-y, +-z, kept within
 /// 0.85 L), each continued to the target along the straight pose path in legs of 0.01 L; the converged ones join @p res.
+/// A symmetric target (on the axis, a pure twist) has its probes off the axis: a probe on it (pulled in, moved along
+/// x) moved by 0.05 L along y, and of the four beside it the one along +y (the others are its turns about x).
 void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptions& opt, ClampedSearchResult* res) {
   const double L = rod.length;
   const ClampedOptions co = fallbackContinuation(opt);
   const ClampedSearchOptions& inner = co.search;
+  const bool symmetric = axisymmetricTarget(target);
   std::vector<Vec3> probes = {0.75 * target.position, 0.5 * target.position, 0.25 * target.position};
   for (int axis = 0; axis < 3; ++axis)
-    for (double sign : {1.0, -1.0}) probes.push_back(target.position + sign * 0.2 * L * Vec3::Unit(axis));
-  const bool symmetric = axisymmetricTarget(target);
+    for (double sign : {1.0, -1.0})
+      if (!symmetric || axis == 0 || (axis == 1 && sign > 0.0))
+        probes.push_back(target.position + sign * 0.2 * L * Vec3::Unit(axis));
   for (Vec3 p : probes) {
     if (p.norm() > 0.85 * L) p *= 0.85 * L / p.norm();
-    // Not from a symmetric pose (circles of equilibria: a continuation leaving one searches at every leg); a
-    // symmetric target is reached from the probes beside its axis.
-    if (axisymmetricTarget(Pose{p, target.orientation})) continue;
+    // Not from a symmetric pose (circles of equilibria: a continuation leaving one searches at every leg): beside it.
+    if (axisymmetricTarget(Pose{p, target.orientation})) p.y() += 0.05 * L;
     const ClampedSearchResult near = searchClampedPose(rod, Pose{p, target.orientation}, inner);
     res->evaluations += near.evaluations;
     res->starts += near.starts;
