@@ -1,5 +1,8 @@
 #include "helix_rod/ros/rod_node.h"
 
+#include <algorithm>
+
+#include "helix_rod/equilibria/clamped_search.h"
 #include "helix_rod/ros/conversions.h"
 #include "helix_rod/util.h"
 
@@ -51,6 +54,19 @@ RodNode::RodNode(ros::NodeHandle pnh, const core::NodeParameters& params)
   toConfig(params, &c);
   reconfigure_->updateConfig(c);
   reconfigure_->setCallback([this](HelixRodConfig& config, uint32_t level) { reconfigureCallback(config, level); });
+  warmClampedSearch(params);
+}
+
+void RodNode::warmClampedSearch(const core::NodeParameters& p) {
+  if (!core::wantsClampedSearch(p)) return;
+  std::lock_guard<std::mutex> lock(warm_mutex_);
+  warmups_.erase(std::remove_if(warmups_.begin(), warmups_.end(),
+                                [](const std::future<void>& f) {
+                                  return f.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
+                                }),
+                 warmups_.end());
+  const core::Rod rod = core::Rod::fromParameters(p.rod);
+  warmups_.push_back(std::async(std::launch::async, [rod] { core::clampedAtlasInfo(rod); }));
 }
 
 RodNode::~RodNode() {
@@ -227,6 +243,7 @@ bool RodNode::applyParameters(const core::NodeParameters& next, std::string* why
     }
   }
   grip_.configure(next);  // after the lock: stopping its timer waits for a tick, which may wait for the lock
+  warmClampedSearch(next);
   tf_.flush();
   if (redraw) display_.request(true);
   if (resolved || redraw)

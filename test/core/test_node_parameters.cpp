@@ -170,3 +170,14 @@ TEST(NodeParameters, GripFrameFollowRateAndDensity) {
   q.density = 7850.0;
   EXPECT_EQ(changedLevels(d, q), kLevelNextUse);
 }
+
+TEST(NodeParameters, AClampedSceneWantsTheSearchAtStartUp) {
+  // The node builds the search's atlas at start-up only for a scene that holds a clamped rod from the start.
+  NodeParameters p;
+  EXPECT_FALSE(wantsClampedSearch(p));  // the paper's free helices
+  p.boundary = "clamped";
+  EXPECT_TRUE(wantsClampedSearch(p));
+  p.boundary = "free";
+  p.grip_frame = "gripper";
+  EXPECT_TRUE(wantsClampedSearch(p));
+}

@@ -236,4 +236,9 @@ SceneOptions sceneOptions(const NodeParameters& p, double diameter);
 /// The follower's rules of @p p (its rod's diameter for the sampling rule).
 FollowerOptions followerOptions(const NodeParameters& p);
 
+/// True when the scene of @p p holds a clamped rod from the start (boundary "clamped", or a grip_frame): the node
+/// then builds the search's atlas (clamped_search.h) at start-up, in the background, so that its first clamped
+/// answer does not pay for it. A free-boundary scene builds it on its first clamped question (~tip_pose, ~solve).
+bool wantsClampedSearch(const NodeParameters& p);
+
 }  // namespace helix_rod::core

@@ -19,6 +19,7 @@
 #include <ros/ros.h>
 
 #include <chrono>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -96,6 +97,9 @@ class RodNode {
   void publishRefusal(const core::FollowOutcome& o, const std::string& why, const ros::Time& stamp);
   /// The gravity estimate of @p p, warned about once when beyond its bound (mutex_ held).
   void updateGravity(const core::NodeParameters& p);
+  /// When @p p wants the clamped search (core::wantsClampedSearch): its atlas for @p p's rod built in the background
+  /// (a no-op when built). A query meanwhile waits for the build instead of starting its own.
+  void warmClampedSearch(const core::NodeParameters& p);
 
   ros::NodeHandle pnh_;
   const std::string name_;  ///< for logs and diagnostics: the private namespace
@@ -120,6 +124,10 @@ class RodNode {
   ros::Subscriber wrench_sub_, axial_sub_, constants_sub_, tip_pose_sub_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<HelixRodConfig>> reconfigure_;
+  /// The atlas builds under way (each holds a copy of its rod, nothing of this object; a destroyed future waits for
+  /// its build, at most the build time, ~1.5 s on 2 cores).
+  std::mutex warm_mutex_;  ///< warmups_ (the constructor and reconfigure add to it)
+  std::vector<std::future<void>> warmups_;
 };
 
 }  // namespace helix_rod

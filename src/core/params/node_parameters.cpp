@@ -114,4 +114,6 @@ FollowerOptions followerOptions(const NodeParameters& p) {
   return o;
 }
 
+bool wantsClampedSearch(const NodeParameters& p) { return p.boundary == "clamped" || !p.grip_frame.empty(); }
+
 }  // namespace helix_rod::core
