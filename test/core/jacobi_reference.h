@@ -69,6 +69,34 @@ inline std::vector<Eigen::Matrix<double, 6, 6>> integratedJacobians(const Clampe
   return out;
 }
 
+/// The cantilever's tip-side Jacobi fields (dead force: dn = 0; semi-tangential tip moment: dm(L) = dphi(L) x m(L) / 2;
+/// dphi(L) = the unit vectors) integrated by rk8pd along the chart from the tip towards the base: the 3 x 3 rotation
+/// block dphi at each of @p s (descending from L) [rad per rad]. A focal point at s: the block is singular there.
+inline std::vector<Eigen::Matrix3d> tipSideRotationFields(const ClampedRod& c, const std::vector<double>& s, bool* ok,
+                                                         double tol = 1e-11) {
+  JacobiOde p{&c, c.rod.length, c.rod.stiffness.A, c.rod.stiffness.C / c.rod.stiffness.A};
+  double y[54] = {0.0};
+  const Vec3 mL = clampedState(c, c.rod.length).m * (p.L / p.A);
+  for (int j = 3; j < 6; ++j) {  // columns 3..5 of jacobiRhs have dn = 0
+    const Vec3 e = Vec3::Unit(j - 3), dm = 0.5 * e.cross(mL);
+    for (int i = 0; i < 3; ++i) y[9 * j + 3 + i] = e[i], y[9 * j + 6 + i] = dm[i];
+  }
+  gsl_odeiv2_system sys{jacobiRhs, nullptr, 54, &p};
+  gsl_odeiv2_driver* d = gsl_odeiv2_driver_alloc_y_new(&sys, gsl_odeiv2_step_rk8pd, -1e-3, tol, tol);
+  double x = 1.0;
+  *ok = true;
+  std::vector<Eigen::Matrix3d> out;
+  for (double si : s) {
+    if (gsl_odeiv2_driver_apply(d, &x, si / p.L, y) != GSL_SUCCESS) *ok = false;
+    Eigen::Matrix3d P;
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i) P(i, j) = y[9 * (j + 3) + 3 + i];
+    out.push_back(P);
+  }
+  gsl_odeiv2_driver_free(d);
+  return out;
+}
+
 /// J(s) alone (integratedJacobians).
 inline Eigen::Matrix<double, 6, 6> integratedJacobian(const ClampedRod& c, double s, bool* ok, double tol = 1e-13) {
   return integratedJacobians(c, {s}, ok, tol).front();

@@ -16,6 +16,7 @@
 
 #include "helix_rod/equilibria/general.h"
 #include "helix_rod/geometry/kd_tree.h"
+#include "jacobi_reference.h"
 #include "search_reference.h"
 
 namespace helix_rod::core {
@@ -361,6 +362,104 @@ TEST(ClampedSearch, TheSymmetricPoseBehindTheBaseHasItsNeutralFamilies) {
   bool listed = false;
   for (double E : neutral) listed = listed || std::fabs(E - sol.selected.energy) < 1e-9;
   EXPECT_TRUE(listed) << "settled at " << sol.selected.energy << " J";
+}
+
+/// The first conjugate point the product reports (l*/L) against an independent scan of @p N samples: @p det(i) the
+/// determinant at sample i = 1..N (l*/L = i / N; from the base held, from the tip as a cantilever), @p ratio(l) the
+/// scanned fields' smallest / largest singular value at l*/L = l. Never beyond the scan's first sign change (none
+/// skipped); before it only at a singular point the scan cannot see by sign (a double root).
+template <class Det, class Ratio>
+void expectFirstConjugatePoint(const StabilityVerdict& v, int N, Det det, Ratio ratio, const std::string& what) {
+  double first = 0.0, prev = det(1);
+  for (int i = 2; i < N - 2 && first == 0.0; ++i) {
+    const double d = det(i);
+    if ((d > 0.0) != (prev > 0.0)) first = double(i) / N;
+    prev = d;
+  }
+  const double p = v.conjugate_point, tol = 3.0 / N;
+  if (first > 0.0) {
+    EXPECT_GT(p, 0.0) << what << ": the scan's conjugate point at " << first << " is not reported";
+    EXPECT_LE(p, first + tol) << what << ": the first conjugate point (scan: " << first << ") is skipped";
+  }
+  if (p > 0.0 && (first == 0.0 || p < first - tol))
+    EXPECT_LT(ratio(p), 1e-6) << what << ": reported at " << p << " where the scanned fields are regular (scan: "
+                              << first << ")";
+}
+
+TEST(ClampedSearch, NoListedEquilibriumHasItsFirstConjugatePointSkipped) {
+  // The issue: "one listed branch has its first conjugate point skipped". Every equilibrium listed on hard held poses
+  // and under the hard and random dead loads, against the Jacobi fields integrated by rk8pd along the chart's state
+  // (jacobi_reference.h): held, det J(s) from the base; cantilever, the rotation block of the tip-side fields
+  // (semi-tangential tip moment) towards the base; 400 samples each.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  const int N = 400;
+  auto sv = [](const auto& M) {
+    const Eigen::MatrixXd X = M;
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(X);
+    return svd.singularValues().minCoeff() / svd.singularValues().maxCoeff();
+  };
+  int held = 0, cantilever = 0, reported = 0;
+  for (const search_reference::Target& t :
+       {search_reference::pose("(0.3, 0.2, 0) L", Vec3(0.3, 0.2, 0.0)),
+        search_reference::pose("(0.99, 0.01, 0) L", Vec3(0.99, 0.01, 0.0)),
+        search_reference::pose("(0.6, 0, 0) L twisted", Vec3(0.6, 0.0, 0.0), 1.0, Vec3(1, 0, 0))}) {
+    const ClampedSolution sol = solveClampedPose(rod, Pose{t.tip.position * L, t.tip.orientation});
+    std::vector<const ClampedEquilibrium*> all;
+    if (sol.ok()) all.push_back(&sol.selected);
+    for (const ClampedEquilibrium& e : sol.others) all.push_back(&e);
+    for (const ClampedEquilibrium* e : all) {
+      const StabilityVerdict v = clampedStability(rod, *e, StabilityBoundary::BOTH_CLAMPED);
+      std::vector<double> s;
+      for (int i = 1; i <= N; ++i) s.push_back(L * i / N);
+      bool ok = false;
+      const auto J = testing::integratedJacobians(e->rod, s, &ok, 1e-11);
+      ASSERT_TRUE(ok);
+      expectFirstConjugatePoint(
+          v, N, [&](int i) { return J[i - 1].determinant(); },
+          [&](double l) {
+            bool ok2 = false;
+            return sv(testing::integratedJacobian(e->rod, l * L, &ok2, 1e-11));
+          },
+          t.name + " held, E = " + std::to_string(e->energy));
+      ++held;
+      reported += v.conjugate_point > 0.0;
+    }
+  }
+  std::vector<search_reference::Target> loads = search_reference::hardLoads();
+  std::mt19937 g(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 60; ++k) {
+    const Vec3 f(u(g), u(g), u(g)), m(u(g), u(g), u(g));
+    const double scale = std::pow(10.0, 1.5 * (u(g) + 1.0));
+    loads.push_back(search_reference::load("random " + std::to_string(k), f * scale, m * std::sqrt(scale)));
+  }
+  for (const search_reference::Target& t : loads) {
+    const ClampedSolution sol = solveClampedWrench(rod, t.force * (A / (L * L)), t.torque * (A / L));
+    std::vector<const ClampedEquilibrium*> all;
+    if (sol.ok()) all.push_back(&sol.selected);
+    for (const ClampedEquilibrium& e : sol.others) all.push_back(&e);
+    for (const ClampedEquilibrium* e : all) {
+      const StabilityVerdict v = clampedStability(rod, *e, StabilityBoundary::CANTILEVER);
+      std::vector<double> s;
+      for (int i = 1; i <= N; ++i) s.push_back(L * (1.0 - double(i) / N));
+      bool ok = false;
+      const auto P = testing::tipSideRotationFields(e->rod, s, &ok);
+      ASSERT_TRUE(ok);
+      expectFirstConjugatePoint(
+          v, N, [&](int i) { return P[i - 1].determinant(); },
+          [&](double l) {
+            bool ok2 = false;
+            return sv(testing::tipSideRotationFields(e->rod, {L * (1.0 - l)}, &ok2).front());
+          },
+          t.name + " cantilever, E = " + std::to_string(e->energy));
+      ++cantilever;
+      reported += v.conjugate_point > 0.0;
+    }
+  }
+  std::printf("[ search   ] first conjugate points: %d held and %d cantilever equilibria, %d with one in (0, L]\n", held,
+              cantilever, reported);
+  EXPECT_GE(reported, 20);  // the check says something
 }
 
 TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {
