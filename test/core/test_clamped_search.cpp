@@ -462,6 +462,44 @@ TEST(ClampedSearch, NoListedEquilibriumHasItsFirstConjugatePointSkipped) {
   EXPECT_GE(reported, 20);  // the check says something
 }
 
+TEST(ClampedSearch, AContinuationThatStallsIsNotCalledAFold) {
+  // A tip near the reach (0.946 L) with its end turned by 2.7 rad: the continuation from the straight rod slows as the
+  // tension grows (|n| L^2/A ~ 110 at path fraction 0.95, the chart's sensitivity to the base wrench like
+  // exp(L sqrt(|n|/A))) and stops; nothing is found at the target (known limit, docs/clamped.md section 7). The
+  // equilibrium where it stopped is clearly stable (the discrete Hessian's least eigenvalue positive, not ~0 as at
+  // a fold), so the answer must not claim a fold nor a snap.
+  const Rod rod = steelRod();
+  const double L = rod.length;
+  const Pose tip{Vec3(-0.232195, -0.245451, 0.886107) * L,
+                 Quat(Eigen::AngleAxisd(2.684818, Vec3(0.545029, -0.703141, -0.456657).normalized()))};
+  ClampedSolution sol = solveClampedPose(rod, tip);
+  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+  if (sol.ok()) {  // should the solver reach it one day: then the answer is a stable equilibrium at the target
+    EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
+    EXPECT_LT((sol.selected.tip_pose.position - tip.position).norm(), 1e-9 * L);
+    return;
+  }
+  ASSERT_TRUE(sol.last.ok()) << sol.message;
+  std::printf("[ search   ] stalled near the reach: %s\n", s.note.c_str());
+  EXPECT_NE(s.note.find("not at a fold"), std::string::npos) << s.note;
+  EXPECT_FALSE(s.snapped);
+  const ClampedEquilibrium& last = sol.last;
+  CosseratOptions o;
+  o.abs_tol = o.rel_tol = 1e-12;
+  const CosseratResult co =
+      integrateCosserat(rod.stiffness, clampBaseState(last.base_force, last.base_moment), 0.0, L, 49, o);
+  ASSERT_TRUE(co.ok);
+  HeldDiscreteRod dr = heldDiscreteRodFrom(rod.stiffness, L, co.states);
+  DiscreteRodOptions dopt;
+  dopt.tolerance = 1e-10;
+  ASSERT_TRUE(dr.solve(dopt).converged);
+  const DiscreteHessian H = dr.hessian();
+  ASSERT_TRUE(H.ok) << H.message;
+  EXPECT_GT(H.eigenvalues(0), 1e-3 * H.eigenvalues(H.eigenvalues.size() - 1)) << "a fold would be ~0";
+  std::printf("[ search   ] stalled near the reach: least / largest discrete Hessian eigenvalue %.3g\n",
+              H.eigenvalues(0) / H.eigenvalues(H.eigenvalues.size() - 1));
+}
+
 TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {
   // A chart of the steel rod (d = 2 mm) whose parts about 0.78 L apart along it come 1.76 mm close: the node's
   // adaptive samples (chord deviation 0.01 d) miss it point by point (2.0 mm); curveSelfContact finds it, and its

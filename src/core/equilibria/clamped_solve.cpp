@@ -505,7 +505,8 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
       if (h < opt.min_step) {
         out.why = "the continuation cannot get past t = " + num(t, 4) +
                   " (steps below " + num(opt.min_step, 4) + " fail: the path reaches a fold, a limit point where the "
-                  "quasi-statically loaded rod snaps)";
+                  "quasi-statically loaded rod snaps, or a stretch the continuation cannot resolve; "
+                  "settleClamped tells them apart)";
         break;
       }
     }

@@ -398,6 +398,11 @@ SnapResult snapOnce(const Rod& rod, const ClampedEquilibrium& start, StabilityBo
 
 namespace {
 
+/// A continuation that stops (no fold found, no step left) with the last equilibrium's margin above this stalled:
+/// at a fold the margin is 0 and the last converged point lies within the smallest step of it (margin ~1e-4 or
+/// less).
+constexpr double kStalledMargin = 1e-2;
+
 /// Scaled distance of two base wrenches, (n L^2/A, m(0) L/A).
 double wrenchDistance(const Rod& rod, const ClampedEquilibrium& a, const ClampedEquilibrium& b) {
   const double A = rod.stiffness.A, L = rod.length;
@@ -533,10 +538,19 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
   StabilityOptions with_mode;
   with_mode.mode_samples = 33;
   out.verdict = clampedStability(rod, start, kind, with_mode);
-  const std::string why = fold ? "the quasi-static path reaches a fold at path fraction " + num(sol->stopped_at)
-                               : std::string("the followed equilibrium ") +
-                                     (was_stable ? "lost stability" : "is unstable") + " (conjugate point at s/L = " +
-                                     num(out.verdict.conjugate_point) + ")";
+  // At a fold of a held tip's path the followed equilibrium is neutral (det J(L) = 0: its conjugate point reaches L,
+  // margin 0) and the continuation stops within min_step of it; a path that stops where the equilibrium is still
+  // clearly stable stalled (e.g. a tip near the reach with its end turned: the tension grows and the base-wrench
+  // chart's sensitivity with it, like exp(L sqrt(|n|/A))) and nothing snaps there. (A dead load's fold is where the
+  // dead moment's Jacobian is singular, which the semi-tangential verdict does not see: not told apart.)
+  const bool stalled =
+      both && fold && out.verdict.stability == Stability::STABLE && out.verdict.margin > kStalledMargin;
+  const std::string why =
+      stalled ? "the continuation stalled at path fraction " + num(sol->stopped_at) +
+                    ", not at a fold (the equilibrium there is stable, margin " + num(out.verdict.margin) + ")"
+      : fold ? "the quasi-static path reaches a fold at path fraction " + num(sol->stopped_at)
+             : std::string("the followed equilibrium ") + (was_stable ? "lost stability" : "is unstable") +
+                   " (conjugate point at s/L = " + num(out.verdict.conjugate_point) + ")";
   auto land = [&](const ClampedEquilibrium& e, const StabilityVerdict& v, const std::string& how) {
     out.left = start;
     out.left_verdict = out.verdict;
@@ -544,12 +558,14 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
     sol->selected = e;
     sol->status = e.status;
     out.verdict = v;
-    out.snapped = true;
-    out.note = "snapped: " + why + "; the rod rests in " + how;
+    out.snapped = !stalled;
+    out.note = (stalled ? "" : "snapped: ") + why + "; the rod rests in " + how;
   };
   SnapResult sr;
-  if (out.verdict.mode.found) sr = snapClamped(rod, start, kind, out.verdict.mode);
-  std::string snap_why = out.verdict.mode.found ? sr.message : "no critical mode: " + out.verdict.note;
+  if (out.verdict.mode.found && !stalled) sr = snapClamped(rod, start, kind, out.verdict.mode);
+  std::string snap_why = stalled                 ? std::string("no snap: not a fold")
+                         : out.verdict.mode.found ? sr.message
+                                                  : "no critical mode: " + out.verdict.note;
   if (sr.ok) {
     if (!fold) {
       land(sr.equilibrium, sr.verdict, "the stable equilibrium of the snap (" + sr.message + ")");
@@ -573,7 +589,8 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
   const ClampedEquilibrium& from = (fold && sr.ok) ? sr.equilibrium : start;
   const int k = nearestStable(rod, c, from);
   if (k < 0) {
-    out.note = why + "; no stable equilibrium found to snap to (along the critical mode: " + snap_why +
+    out.note = why + "; no stable equilibrium found " + (stalled ? "at the target" : "to snap to") +
+               " (along the critical mode: " + snap_why +
                "; a search at the target found " + std::to_string(c.equilibria.size()) + " equilibria, none stable)";
     return out;
   }
