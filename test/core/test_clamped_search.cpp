@@ -348,7 +348,8 @@ TEST(ClampedSearch, TheSymmetricPoseBehindTheBaseHasItsNeutralFamilies) {
   }
   const search_reference::Coverage c =
       search_reference::compare(rod, search_reference::pose("(-0.5, 0, 0) L", Vec3(-0.5, 0.0, 0.0)), 50, false);
-  std::printf("[ search   ] (-0.5, 0, 0) L: reference %d distinct; stable: both %d, reference only %d, product only %d\n",
+  std::printf("[ search   ] (-0.5, 0, 0) L: reference %d distinct; stable: both %d, reference only %d, "
+              "product only %d\n",
               c.reference, c.stable_both, c.stable_reference_only, c.stable_product_only);
   EXPECT_EQ(c.stable_reference_only, 0);
   EXPECT_GE(c.stable_both, 1);  // the reference finds one (else this part says nothing)

@@ -223,7 +223,8 @@ struct ClampedSearchOptions {
   int neighbours = 512;        ///< atlas samples looked at (nearest to the target; dead load: an eighth of it)
   int max_starts = 160;        ///< Newton runs at most, held tip
   int max_starts_wrench = 24;  ///< Newton runs at most, dead load
-  int max_iterations = 20;     ///< Newton iterations per run
+  /// Newton iterations per run (20: 94-97 of 100 random held-tip equilibria found, 40: 98-99; docs/clamped.md §7)
+  int max_iterations = 40;
   /// When the atlas's starts give no STABLE equilibrium (held tip closer than L, or a dead load): the stable
   /// equilibria of neighbouring targets continued to this one (clamped_search.h). False inside that fallback.
   bool neighbour_fallback = true;

@@ -736,6 +736,9 @@ ClampedOptions fallbackContinuation(const ClampedSearchOptions& opt) {
   co.central_differences = true;
   co.search = opt;
   co.search.neighbour_fallback = false;
+  // Its searches only need a stable equilibrium near each probe to continue from: the shorter Newton budget of
+  // before (20) suffices there and keeps the fallback's cost (a third less at the symmetric (-0.5, 0, 0) L).
+  co.search.max_iterations = std::min(opt.max_iterations, 20);
   return co;
 }
 

@@ -403,6 +403,10 @@ namespace {
 /// less).
 constexpr double kStalledMargin = 1e-2;
 
+/// Two base wrenches closer than this (scaled, relative) are the same equilibrium to a snap: a fold's equilibrium is
+/// determined only to ~sqrt(eps) (its Jacobian is singular).
+constexpr double kSelfDistance = 1e-4;
+
 /// Scaled distance of two base wrenches, (n L^2/A, m(0) L/A).
 double wrenchDistance(const Rod& rod, const ClampedEquilibrium& a, const ClampedEquilibrium& b) {
   const double A = rod.stiffness.A, L = rod.length;
@@ -432,9 +436,15 @@ Candidates searchAt(const Rod& rod, bool held, const Pose& tip, const Vec3& forc
 int nearestStable(const Rod& rod, const Candidates& c, const ClampedEquilibrium& from) {
   int best = -1;
   double bd = std::numeric_limits<double>::infinity();
+  const double A = rod.stiffness.A, L = rod.length;
+  const double self =
+      kSelfDistance * (1.0 + std::hypot(from.base_force.norm() * (L * L / A), from.base_moment.norm() * (L / A)));
   for (std::size_t i = 0; i < c.equilibria.size(); ++i) {
     if (c.verdicts[i].stability != Stability::STABLE) continue;
     const double d = wrenchDistance(rod, c.equilibria[i], from);
+    // Never @p from itself: at a fold the search at its pose converges (slowly, the Jacobian singular) to the fold's
+    // own equilibrium, neutral, whose verdict rounding may read as stable.
+    if (d < self) continue;
     if (d < bd) bd = d, best = static_cast<int>(i);
   }
   return best;
