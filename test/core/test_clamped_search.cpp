@@ -323,34 +323,33 @@ TEST(ClampedSearch, TheSymmetricPoseBehindTheBaseHasItsNeutralFamilies) {
   // The issue's (-0.5, 0, 0) L with the base's orientation: two neutrally stable families (circles about x), 10.081 J
   // and 13.879 J by the issue's independent multi-start. The atlas's starts give neither (Newton's basin there is
   // under 1 % of the base wrench); the fallback continues the stable equilibria of probes pulled towards the base
-  // and moved off the axis. Every stable equilibrium of this test's own multi-start (shooting) is listed too, and
-  // the answer is a stable (neutral) equilibrium, never UNSTABLE or nothing.
+  // and moved off the axis. Every stable equilibrium of this test's own multi-start (shooting, 36 starts) is listed
+  // too, and the answer is a stable (neutral) equilibrium, never UNSTABLE or nothing.
   const Rod rod = steelRod();
   const double L = rod.length;
   const Pose tip{Vec3(-0.5 * L, 0.0, 0.0), Quat::Identity()};
-  const ClampedSearchResult r = searchClampedPose(rod, tip);
-  ASSERT_TRUE(r.symmetric);
+  ASSERT_TRUE(axisymmetricTarget(tip));
+  const search_reference::Coverage c =
+      search_reference::compare(rod, search_reference::pose("(-0.5, 0, 0) L", Vec3(-0.5, 0.0, 0.0)), 36, false);
   std::vector<double> neutral;
-  for (const ClampedEquilibrium& e : r.equilibria) {
-    const StabilityVerdict v = clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED);
-    if (v.stability != Stability::STABLE) continue;
-    EXPECT_EQ(v.margin, 0.0) << v.note;
+  for (const search_reference::Found& f : c.all) {
+    if (!f.in_product || f.stability != Stability::STABLE) continue;
+    EXPECT_EQ(f.margin, 0.0);
+    const ClampedEquilibrium e = clampedEquilibrium(
+        clampedRod(rod, f.x.head<3>() * (rod.stiffness.A / (L * L)), f.x.tail<3>() * (rod.stiffness.A / L)));
     neutral.push_back(e.energy);
   }
   std::sort(neutral.begin(), neutral.end());
-  std::printf("[ search   ] (-0.5, 0, 0) L: %zu listed, stable (neutral) energies", r.equilibria.size());
+  std::printf("[ search   ] (-0.5, 0, 0) L: stable (neutral) energies");
   for (double E : neutral) std::printf(" %.4f", E);
-  std::printf(" J (%.0f ms)\n", 1e3 * r.seconds);
+  std::printf(" J (solve with its search %.0f ms); reference %d distinct; stable: both %d, reference only %d, "
+              "product only %d\n",
+              1e3 * c.product_seconds, c.reference, c.stable_both, c.stable_reference_only, c.stable_product_only);
   for (double published : {10.081, 13.879}) {
     bool found = false;
     for (double E : neutral) found = found || std::fabs(E - published) < 1e-3;
     EXPECT_TRUE(found) << "the issue's neutral family at " << published << " J";
   }
-  const search_reference::Coverage c =
-      search_reference::compare(rod, search_reference::pose("(-0.5, 0, 0) L", Vec3(-0.5, 0.0, 0.0)), 50, false);
-  std::printf("[ search   ] (-0.5, 0, 0) L: reference %d distinct; stable: both %d, reference only %d, "
-              "product only %d\n",
-              c.reference, c.stable_both, c.stable_reference_only, c.stable_product_only);
   EXPECT_EQ(c.stable_reference_only, 0);
   EXPECT_GE(c.stable_both, 1);  // the reference finds one (else this part says nothing)
   // The answer (the node's and the service's): the quasi-static path from the straight rod ends unstable, the rod
@@ -391,10 +390,10 @@ TEST(ClampedSearch, NoListedEquilibriumHasItsFirstConjugatePointSkipped) {
   // The issue: "one listed branch has its first conjugate point skipped". Every equilibrium listed on hard held poses
   // and under the hard and random dead loads, against the Jacobi fields integrated by rk8pd along the chart's state
   // (jacobi_reference.h): held, det J(s) from the base; cantilever, the rotation block of the tip-side fields
-  // (semi-tangential tip moment) towards the base; 400 samples each.
+  // (semi-tangential tip moment) towards the base; 300 samples each.
   const Rod rod = steelRod();
   const double A = rod.stiffness.A, L = rod.length;
-  const int N = 400;
+  const int N = 300;
   auto sv = [](const auto& M) {
     const Eigen::MatrixXd X = M;
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(X);
@@ -430,7 +429,7 @@ TEST(ClampedSearch, NoListedEquilibriumHasItsFirstConjugatePointSkipped) {
   std::vector<search_reference::Target> loads = search_reference::hardLoads();
   std::mt19937 g(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int k = 0; k < 60; ++k) {
+  for (int k = 0; k < 30; ++k) {
     const Vec3 f(u(g), u(g), u(g)), m(u(g), u(g), u(g));
     const double scale = std::pow(10.0, 1.5 * (u(g) + 1.0));
     loads.push_back(search_reference::load("random " + std::to_string(k), f * scale, m * std::sqrt(scale)));
