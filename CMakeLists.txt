@@ -92,8 +92,13 @@ if(CATKIN_ENABLE_TESTING)
   if(NOT HELIX_ROD_CORE_TESTS)
     message(FATAL_ERROR "no core tests found in test/core")
   endif()
-  catkin_add_gtest(test_core ${HELIX_ROD_CORE_TESTS})
-  target_link_libraries(test_core helix_rod_reference helix_rod_manipulation ${GTEST_MAIN_LIBRARIES})
+  # HELIX_ROD_CORE_GTEST=OFF leaves test_core out (the CI's all-sanitizer job: its sanitizer job before runs the same
+  # core gtests under the same sanitizers, scripts/run_sanitizers.sh).
+  option(HELIX_ROD_CORE_GTEST "build and run the core gtests (test_core)" ON)
+  if(HELIX_ROD_CORE_GTEST)
+    catkin_add_gtest(test_core ${HELIX_ROD_CORE_TESTS})
+    target_link_libraries(test_core helix_rod_reference helix_rod_manipulation ${GTEST_MAIN_LIBRARIES})
+  endif()
   # The parameter tables against cfg/HelixRod.cfg (no master needed).
   catkin_add_gtest(test_parameters test/node/test_parameters.cpp)
   target_link_libraries(test_parameters helix_rod_ros ${GTEST_MAIN_LIBRARIES})
