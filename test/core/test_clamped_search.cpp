@@ -31,6 +31,27 @@ Eigen::Matrix<double, 6, 1> scaledWrench(const Rod& rod, const ClampedEquilibriu
   return x;
 }
 
+/// The discrete Hessian (N = 48, held at both ends) of the equilibrium with base wrench (@p n, @p m0), set up from
+/// the integrated Cosserat state (no chart); ok false and the reason in message when it cannot be formed.
+DiscreteHessian heldDiscreteHessian(const Rod& rod, const Vec3& n, const Vec3& m0) {
+  DiscreteHessian H;
+  CosseratOptions o;
+  o.abs_tol = o.rel_tol = 1e-12;
+  const CosseratResult co = integrateCosserat(rod.stiffness, clampBaseState(n, m0), 0.0, rod.length, 49, o);
+  if (!co.ok) {
+    H.message = "the Cosserat integration failed";
+    return H;
+  }
+  HeldDiscreteRod dr = heldDiscreteRodFrom(rod.stiffness, rod.length, co.states);
+  DiscreteRodOptions dopt;
+  dopt.tolerance = 1e-10;
+  if (!dr.solve(dopt).converged) {
+    H.message = "the discrete rod did not converge";
+    return H;
+  }
+  return dr.hessian();
+}
+
 TEST(ClampedSearch, KdTreeFindsTheExactNearestNeighbours) {
   std::mt19937 g(7);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
@@ -160,16 +181,7 @@ TEST(ClampedSearch, SymmetricFamiliesAreListedOnceAndStableModuloTheRotation) {
       ++stable;
       EXPECT_EQ(v.margin, 0.0) << v.note;
       EXPECT_NE(v.note.find("modulo the rotation"), std::string::npos) << v.note;
-      CosseratOptions o;
-      o.abs_tol = o.rel_tol = 1e-12;
-      const CosseratResult co = integrateCosserat(rod.stiffness, clampBaseState(e->base_force, e->base_moment), 0.0,
-                                                  L, 49, o);
-      ASSERT_TRUE(co.ok);
-      HeldDiscreteRod dr = heldDiscreteRodFrom(rod.stiffness, L, co.states);
-      DiscreteRodOptions dopt;
-      dopt.tolerance = 1e-10;
-      ASSERT_TRUE(dr.solve(dopt).converged);
-      const DiscreteHessian H = dr.hessian();
+      const DiscreteHessian H = heldDiscreteHessian(rod, e->base_force, e->base_moment);
       ASSERT_TRUE(H.ok) << H.message;
       EXPECT_LT(std::fabs(H.eigenvalues(0)), 1e-3 * H.eigenvalues(1)) << "the neutral turn about x";
       EXPECT_GT(H.eigenvalues(1), 0.0);
@@ -483,17 +495,7 @@ TEST(ClampedSearch, AContinuationThatStallsIsNotCalledAFold) {
   std::printf("[ search   ] stalled near the reach: %s\n", s.note.c_str());
   EXPECT_NE(s.note.find("not at a fold"), std::string::npos) << s.note;
   EXPECT_FALSE(s.snapped);
-  const ClampedEquilibrium& last = sol.last;
-  CosseratOptions o;
-  o.abs_tol = o.rel_tol = 1e-12;
-  const CosseratResult co =
-      integrateCosserat(rod.stiffness, clampBaseState(last.base_force, last.base_moment), 0.0, L, 49, o);
-  ASSERT_TRUE(co.ok);
-  HeldDiscreteRod dr = heldDiscreteRodFrom(rod.stiffness, L, co.states);
-  DiscreteRodOptions dopt;
-  dopt.tolerance = 1e-10;
-  ASSERT_TRUE(dr.solve(dopt).converged);
-  const DiscreteHessian H = dr.hessian();
+  const DiscreteHessian H = heldDiscreteHessian(rod, sol.last.base_force, sol.last.base_moment);
   ASSERT_TRUE(H.ok) << H.message;
   EXPECT_GT(H.eigenvalues(0), 1e-3 * H.eigenvalues(H.eigenvalues.size() - 1)) << "a fold would be ~0";
   std::printf("[ search   ] stalled near the reach: least / largest discrete Hessian eigenvalue %.3g\n",
