@@ -14,6 +14,7 @@ set(HELIX_ROD_CORE_SOURCES
   src/core/equilibria/clamped_jacobian.cpp
   src/core/equilibria/clamped_search.cpp
   src/core/equilibria/clamped_solve.cpp
+  src/core/equilibria/segmented_pose.cpp
   src/core/equilibria/clamped_summary.cpp
   src/core/equilibria/continuation.cpp
   src/core/equilibria/elliptic.cpp

@@ -475,23 +475,25 @@ TEST(ClampedSearch, NoListedEquilibriumHasItsFirstConjugatePointSkipped) {
 }
 
 TEST(ClampedSearch, AContinuationThatStallsIsNotCalledAFold) {
-  // A tip near the reach (0.946 L) with its end turned by 2.7 rad: the continuation from the straight rod slows as the
-  // tension grows (|n| L^2/A ~ 110 at path fraction 0.95, the chart's sensitivity to the base wrench like
-  // exp(L sqrt(|n|/A))) and stops; nothing is found at the target (known limit, docs/clamped.md section 7). The
-  // equilibrium where it stopped is clearly stable (the discrete Hessian's least eigenvalue positive, not ~0 as at
-  // a fold), so the answer must not claim a fold nor a snap.
+  // A tip near the reach (0.946 L) with its end turned by 2.7 rad, solved without the multiple shooting: the
+  // continuation from the straight rod slows as the tension grows (|n| L^2/A ~ 110 at path fraction 0.95, the chart's
+  // sensitivity to the base wrench like exp(L sqrt(|n|/A))) and stops. The equilibrium where it stopped is clearly
+  // stable (the discrete Hessian's least eigenvalue positive, not ~0 as at a fold), so the answer must not claim a
+  // fold nor a snap. (With the multiple shooting, the default, the target is reached: the next test.)
   const Rod rod = steelRod();
   const double L = rod.length;
   const Pose tip{Vec3(-0.232195, -0.245451, 0.886107) * L,
                  Quat(Eigen::AngleAxisd(2.684818, Vec3(0.545029, -0.703141, -0.456657).normalized()))};
-  ClampedSolution sol = solveClampedPose(rod, tip);
-  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
-  if (sol.ok()) {  // should the solver reach it one day: then the answer is a stable equilibrium at the target
-    EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
-    EXPECT_LT((sol.selected.tip_pose.position - tip.position).norm(), 1e-9 * L);
-    return;
-  }
+  ClampedOptions opt;
+  opt.multiple_shooting = false;
+  opt.find_others = false;
+  ClampedSolution sol = solveClampedPose(rod, tip, opt);
+  ASSERT_FALSE(sol.ok()) << "the single-chart continuation now reaches the target: this test needs a harder pose";
   ASSERT_TRUE(sol.last.ok()) << sol.message;
+  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+  // The settle's search at the target (its fallback continues neighbouring poses' equilibria, by multiple shooting
+  // where they stall) lands on a stable equilibrium there, without calling it a snap.
+  if (sol.ok()) EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
   std::printf("[ search   ] stalled near the reach: %s\n", s.note.c_str());
   EXPECT_NE(s.note.find("not at a fold"), std::string::npos) << s.note;
   EXPECT_FALSE(s.snapped);
@@ -500,6 +502,108 @@ TEST(ClampedSearch, AContinuationThatStallsIsNotCalledAFold) {
   EXPECT_GT(H.eigenvalues(0), 1e-3 * H.eigenvalues(H.eigenvalues.size() - 1)) << "a fold would be ~0";
   std::printf("[ search   ] stalled near the reach: least / largest discrete Hessian eigenvalue %.3g\n",
               H.eigenvalues(0) / H.eigenvalues(H.eigenvalues.size() - 1));
+}
+
+/// The held discrete rod (N segments, no chart, no shooting) between the base and @p tip, started from chart @p c
+/// sampled at its nodes with the chart's force and twist, solved by its own Newton: ok, its force, energy, Hessian.
+struct DiscreteCheck {
+  bool ok = false;
+  Vec3 force = Vec3::Zero();
+  double energy = 0.0, min_eigenvalue = 0.0;
+};
+DiscreteCheck heldDiscreteAt(const Rod& rod, const ClampedRod& c, const Pose& tip, std::size_t N) {
+  DiscreteCheck out;
+  const double L = rod.length;
+  const Eigen::Matrix3d D0 = clampBaseState(Vec3::Zero(), Vec3::Zero()).D;
+  HeldDiscreteRod dr(rod.stiffness, L, N);
+  dr.setBase(Vec3::Zero(), D0);
+  dr.setTip(tip.position, tip.orientation.toRotationMatrix() * D0);
+  std::vector<Vec3> nodes(N + 1);
+  for (std::size_t j = 0; j <= N; ++j) nodes[j] = clampedPose(c, L * double(j) / double(N)).position;
+  dr.setFromNodes(nodes);
+  dr.setForce(c.base_force);
+  dr.setTwistReference(c.base_moment.dot(D0.col(2)) * L / rod.stiffness.C);
+  DiscreteRodOptions o;
+  o.tolerance = 1e-10;
+  const DiscreteRodResult r = dr.solve(o);
+  if (!(r.converged || r.rounding_floor)) return out;
+  const DiscreteHessian H = dr.hessian();
+  out.ok = H.ok;
+  out.force = dr.force();
+  out.energy = dr.energy();
+  out.min_eigenvalue = H.min_eigenvalue;
+  return out;
+}
+
+TEST(ClampedSearch, NearTheReachWithTheEndTurnedFarAStableEquilibriumIsFound) {
+  // Three random held poses near the reach (0.88-0.95 L) with the end turned by 1-2.7 rad, on which the single-chart
+  // continuation stalls (the previous test) and the search finds nothing in its box: their stable equilibria carry
+  // 300-600 A/L^2 of tension, where one ulp of the base wrench moves the chart's tip by up to ~1e-7 L. The answer
+  // must be a stable equilibrium at the target. Independent check: the held discrete rod (its own Newton on the
+  // discretised energy, no chart, no shooting) started from the product's shape converges, as N doubles, to the
+  // product's force and energy at the discretisation's O(1/N^2), and its Hessian is positive definite.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  struct Case {
+    Vec3 r;
+    double angle;
+    Vec3 axis;
+  };
+  const std::vector<Case> cases = {
+      {{-0.232195, -0.245451, 0.886107}, 2.684818, {0.545029, -0.703141, -0.456657}},
+      {{0.193462, -0.477928, 0.808954}, 0.994791, {0.638468, -0.240084, -0.731245}},
+      {{0.407233, -0.781650, 0.056852}, 2.519659, {0.403833, 0.717013, 0.568165}},
+  };
+  for (const Case& k : cases) {
+    const Pose tip{k.r * L, Quat(Eigen::AngleAxisd(k.angle, k.axis.normalized()))};
+    ClampedSolution sol = solveClampedPose(rod, tip);
+    const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+    ASSERT_TRUE(sol.ok()) << sol.message;
+    EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
+    EXPECT_FALSE(s.snapped) << s.note;
+    const ClampedEquilibrium& e = sol.selected;
+    const double T = e.base_force.norm() * L * L / A;
+    EXPECT_GT(T, 200.0) << "no longer a stiff case";
+    // The base-wrench chart's own tip: within its rounding, amplified by ~exp(L sqrt(T/A)).
+    EXPECT_LT(e.residual, 1e-5) << sol.message;
+    // The discretisation reaches its O(1/N^2) only once it resolves the tension's boundary layers (width
+    // ~ sqrt(A/T) ~ L/20): at N = 64, 256 (and 512, measured: 2.4e-4 / 9.5e-5 / 1.5e-3 of force, 9.5e-5 / 5.3e-5 /
+    // 4.7e-4 of energy) its distance to the product's equilibrium falls by 12-32 times from 64 to 256 segments.
+    DiscreteCheck d[2];
+    double f[2], en[2];
+    const std::size_t Ns[2] = {64, 256};
+    for (int i = 0; i < 2; ++i) {
+      d[i] = heldDiscreteAt(rod, e.rod, tip, Ns[i]);
+      ASSERT_TRUE(d[i].ok) << Ns[i];
+      f[i] = (d[i].force - e.base_force).norm() / e.base_force.norm();
+      en[i] = std::fabs(d[i].energy - e.energy) / e.energy;
+      std::printf("[ search   ] near the reach |r| = %.3f L: |n| L^2/A = %.1f, chart tip %.1e L; discrete N = %zu: "
+                  "force off by %.2e, energy by %.2e, least Hessian eigenvalue %.3g\n",
+                  k.r.norm(), T, e.residual, Ns[i], f[i], en[i], d[i].min_eigenvalue);
+      EXPECT_GT(d[i].min_eigenvalue, 0.0) << Ns[i];
+    }
+    EXPECT_LT(f[1], 0.25 * f[0]);  // converging to the product's force and energy (O(1/N^2): a sixteenth)
+    EXPECT_LT(en[1], 0.25 * en[0]);
+    EXPECT_LT(f[1], 1e-2);
+    EXPECT_LT(en[1], 2e-3);
+  }
+}
+
+TEST(ClampedSearch, BeyondWhatOneChartRepresentsTheAnswerSaysSoAndShowsNoNoise) {
+  // A held pose at 0.97 L turned by 2 rad: the multiple shooting reaches the target, but its equilibrium carries
+  // ~3000 A/L^2 of tension, where one base-wrench chart's tip is off by ~L (rounding times exp(L sqrt(T/A))). The
+  // answer says so (NO_EQUILIBRIUM, the reason), never a chart of noise as an equilibrium; whatever is listed is an
+  // equilibrium to 1e-5.
+  const Rod rod = steelRod();
+  const Pose tip{Vec3(-0.304869, -0.908113, 0.143831) * rod.length,
+                 Quat(Eigen::AngleAxisd(2.040252, Vec3(-0.810690, 0.298671, 0.503564).normalized()))};
+  ClampedSolution sol = solveClampedPose(rod, tip);
+  if (sol.ok()) {
+    EXPECT_LT(sol.selected.residual, 1e-5) << sol.message;
+  } else {
+    EXPECT_NE(sol.message.find("beyond what one base-wrench chart represents"), std::string::npos) << sol.message;
+  }
+  for (const ClampedEquilibrium& e : sol.others) EXPECT_LT(e.residual, 1e-5) << e.message;
 }
 
 TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {

@@ -245,6 +245,11 @@ struct ClampedOptions {
   /// differences instead of forward ones: accurate in the small singular directions of a stiff rod's Jacobian (the
   /// search's own Newton and its fallback's continuations use them; false keeps the continuation as it was tuned).
   bool central_differences = false;
+  /// CLAMPED_POSE: a continuation that stalls under a high tension (|n| L^2/A >= 50, where the base-wrench chart's
+  /// sensitivity exp(L sqrt(T/A)) makes it too ill-conditioned; tips near the reach with the end turned far) goes on
+  /// by multiple shooting on 12 segments of the chart (src/core/equilibria/segmented_pose.h); false: it stops there
+  /// (NO_EQUILIBRIUM, "stalls"), the solver before it. Not on a symmetric path (tip on the axis, a pure twist).
+  bool multiple_shooting = true;
 };
 
 /// The answer to one clamped problem: the selected equilibrium and every other one the search found.

@@ -15,6 +15,9 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 /// Rotation vector of a unit quaternion (shortest, continuous at identity) [rad]: the solver's orientation residual.
 Vec3 rotationVector(const Quat& q);
 
+/// The inverse of SO(3)'s left Jacobian at the rotation vector @p th: d(log(exp(w) R)) = J_l^-1(log R) w.
+Eigen::Matrix3d leftJacobianInverse(const Vec3& th);
+
 /**
  * CLAMPED_POSE at tip pose @p tip from the scaled unknowns *x = (n L^2/A, m(0) L/A), at most @p max_it iterations;
  * true when converged (to the rounding floor), *x the solution. @p symmetric: the target is invariant under

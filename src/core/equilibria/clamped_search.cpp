@@ -734,6 +734,9 @@ ClampedOptions fallbackContinuation(const ClampedSearchOptions& opt) {
   ClampedOptions co;
   co.find_others = false;
   co.central_differences = true;
+  // Its legs as the single-chart continuation (a stall under a high tension is left to the solver's own path: the
+  // multiple shooting on every leg of every probe cost up to 12 s a target).
+  co.multiple_shooting = false;
   co.search = opt;
   co.search.neighbour_fallback = false;
   // Its searches only need a stable equilibrium near each probe to continue from: the shorter Newton budget of

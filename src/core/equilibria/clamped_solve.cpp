@@ -9,7 +9,9 @@
 
 #include "helix_rod/equilibria/clamped.h"
 #include "clamped_newton.h"
+#include "segmented_pose.h"
 #include "helix_rod/equilibria/clamped_search.h"
+#include "helix_rod/stability/clamped_stability.h"
 #include "helix_rod/util.h"
 
 #include "clamped_jacobian.h"
@@ -80,6 +82,10 @@ struct PathProblem {
   /// search's Newton at a fixed target. Forward differences stay the continuations' (their step control and fold
   /// detection were tuned with them).
   bool central = false;
+  /// > 0: the continuation gives up early where its steps have fallen below 1e-3 of the path with the scaled force
+  /// |x.head(3)| at least this (a held tip under a tension whose chart is too ill-conditioned for it: the caller
+  /// goes on by multiple shooting, segmented_pose.h, instead of paying for hundreds of tiny steps first).
+  double stall_tension = 0.0;
   /// Rotate x about the x axis to the member of its circle with m(0).y = 0, m(0).z >= 0 (symmetric problems).
   virtual void gauge(VecN<N>*) const {}
   virtual ~PathProblem() = default;
@@ -406,6 +412,7 @@ struct PathResult {
   int steps = 0, rejected = 0, iterations = 0;
   std::string note;  ///< bifurcations passed
   std::string why;   ///< why it stopped
+  bool stalled = false;  ///< stopped early under a tension (PathProblem::stall_tension), not at min_step
 };
 
 /// Continuation of p0 (a solution at t = 0 with its Jacobian) to t = 1 (clamped.h, solveClampedWrench).
@@ -502,6 +509,12 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     } else {
       ++out.rejected;
       h *= 0.25;
+      if (P.stall_tension > 0.0 && h < 1e-3 && cur.x.template head<3>().norm() >= P.stall_tension) {
+        out.why = "the continuation stalls at t = " + num(t, 4) + " under a tension |n| L^2/A = " +
+                  num(cur.x.template head<3>().norm(), 4) + " (steps below 1e-3 of the path fail)";
+        out.stalled = true;
+        break;
+      }
       if (h < opt.min_step) {
         out.why = "the continuation cannot get past t = " + num(t, 4) +
                   " (steps below " + num(opt.min_step, 4) + " fail: the path reaches a fold, a limit point where the "
@@ -769,7 +782,14 @@ void searchPose(const PoseProblem& P, const Pose& tip, const ClampedOptions& opt
     xs << sol->selected.base_force * (L * L / A), sol->selected.base_moment * (L / A);
     found.push_back(xs);
   }
-  addSearched<6>(searchClampedPose(P.rod, tip, opt.search), P.rod, &found, sol);
+  // The search's fallback (continuation from neighbouring poses) is there so that a tip closer than L never goes
+  // without a stable equilibrium; a stable selected one already is that answer (and near the reach, under a high
+  // tension, the fallback's continuations cost seconds: issue 15's poses, 4 s against 40 ms).
+  ClampedSearchOptions so = opt.search;
+  if (so.neighbour_fallback && sol->selected.ok() &&
+      clampedStability(P.rod, sol->selected, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE)
+    so.neighbour_fallback = false;
+  addSearched<6>(searchClampedPose(P.rod, tip, so), P.rod, &found, sol);
 }
 
 std::string checkPoseInput(const Rod& rod, const Pose& tip) {
@@ -780,6 +800,85 @@ std::string checkPoseInput(const Rod& rod, const Pose& tip) {
   const double qn = tip.orientation.norm();
   if (!(qn > 1e-6 && qn < 1e6)) return "tip orientation is not a rotation (quaternion norm " + num(qn, 4) + ")";
   return "";
+}
+
+/// Above this scaled tension |n| L^2/A a stalled pose continuation is taken on by multiple shooting
+/// (segmented_pose.h): the base-wrench chart's sensitivity exp(L sqrt(T/A)) passes 1e3 here, and the continuation
+/// stalls from ~110 A/L^2 on (issue 15's poses near the reach); below it a stall is a fold or a stretch the chart
+/// resolves, which the segments would only pay for again.
+constexpr double kSegmentedTension = 50.0;
+/// Above this scaled tension a continuation whose steps fall below 1e-3 of the path stops there and hands over to
+/// the multiple shooting (PathProblem::stall_tension).
+constexpr double kStallTension = 100.0;
+/// The largest tip error (scaled pose residual) of the base-wrench chart of a multiple-shooting answer: about
+/// |n| L^2/A <= 600 (the chart's rounding grows like exp(L sqrt(T/A)): 2e-6 at 577, 2 at 2983).
+constexpr double kSegmentedResidual = 1e-5;
+/// Segments of that multiple shooting: sqrt(T) L / K <= 3 up to T = 1300 A/L^2.
+constexpr int kSegments = 12;
+
+/// The rest of a pose path that stalled at @p end (its nominal target @p at) to @p tip by multiple shooting; on
+/// success sol's selected equilibrium is the one reached (its chart is the base wrench's, whose own tip pose is off
+/// by the chart's rounding amplified by exp(L sqrt(T/A)): residual says how far), else the reason is added.
+bool segmentedRest(const Rod& rod, const Point<6>& end, const Pose& at, const Pose& tip, const std::string& how,
+                   ClampedSolution* sol) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const clamped_internal::SegmentedPoseResult seg = clamped_internal::segmentedPoseContinuation(
+      rod, end.x.head<3>() * (A / (L * L)), end.x.tail<3>() * (A / L), at, tip, kSegments);
+  sol->evaluations += seg.evaluations;
+  const double f0 = sol->stopped_at;
+  if (!seg.ok) {
+    sol->message += "; multiple shooting (" + std::to_string(seg.segments) + " segments) from there stopped at path "
+                    "fraction " + num(f0 + seg.reached * (1.0 - f0), 4) + ": " + seg.why;
+    return false;
+  }
+  ClampedRod c = clampedRod(rod, seg.base_force, seg.base_moment);
+  if (!c.ok) return false;
+  double res = poseResidual(c, tip);
+  {
+    // Polished on the single chart where its rounding allows (a few Newton steps at the target, kept if closer):
+    // the segments' base wrench reaches the tip only to the chart's amplified rounding, which Newton can lower to
+    // the chart's own floor under a moderate tension (~1e-9 -> ~1e-12 at |n| L^2/A ~ 150), not under a high one.
+    PoseProblem F;
+    F.rod = rod;
+    F.r0 = F.r1 = tip.position;
+    F.q0 = F.q1 = tip.orientation.normalized();
+    F.central = true;
+    Point<6> p;
+    p.x << seg.base_force * (L * L / A), seg.base_moment * (L / A);
+    const VecN<6> x0 = p.x;
+    if (newton<6>(F, 1.0, &p, 6, false, true) && p.chart.ok) {
+      const double pr = poseResidual(p.chart, tip);
+      if (pr < res && (p.x - x0).lpNorm<Eigen::Infinity>() <= 1e-6 * (1.0 + x0.lpNorm<Eigen::Infinity>())) {
+        c = p.chart;
+        res = pr;
+      }
+    }
+    sol->evaluations += F.evals;
+  }
+  if (!(res <= kSegmentedResidual)) {
+    // The equilibrium exists (the segments meet), but an answer is one base-wrench chart, and this one's tension
+    // amplifies its rounding past a usable shape (its verdict, energy and samples would be the chart's noise).
+    sol->message += "; multiple shooting (" + std::to_string(seg.segments) + " segments) reaches the target, where the "
+                    "tension |n| L^2/A = " + num(seg.base_force.norm() * L * L / A, 4) + " is beyond what one "
+                    "base-wrench chart represents: its tip is off by " + num(res, 2) + " L (limit " +
+                    num(kSegmentedResidual, 2) + ")";
+    return false;
+  }
+  ClampedEquilibrium e = clampedEquilibrium(c);
+  e.residual = res;
+  e.iterations = end.iterations;
+  e.message = how + " to path fraction " + num(f0, 4) + ", where the tension (|n| L^2/A = " +
+              num(end.x.head<3>().norm(), 4) + ") made the base-wrench chart too ill-conditioned to go on, then by "
+              "multiple shooting (" + std::to_string(seg.segments) + " segments, " + std::to_string(seg.steps) +
+              " steps; |n| L^2/A = " + num(seg.base_force.norm() * L * L / A, 4) + " at the target): the segments "
+              "meet to " + num(seg.residual, 2) + ", the base-wrench chart alone reaches the tip to " +
+              num(e.residual, 2);
+  sol->selected = e;
+  sol->status = e.status;
+  sol->message = e.message;
+  sol->stopped_at = 1.0;
+  sol->last = ClampedEquilibrium();
+  return true;
 }
 
 ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, const Pose& tip,
@@ -851,6 +950,9 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   // From a cold start the continuation runs in sigma = sqrt(path fraction) from sqrt(t_start) (see PoseProblem).
   PoseProblem Q = P;
   if (!warm) Q.sqrt_start = std::sqrt(t_start);
+  // (Not on a symmetric path: its circles of solutions need the chart's minimum-norm steps, which the segments do
+  // not take.)
+  if (!Q.symmetric && opt.multiple_shooting) Q.stall_tension = kStallTension;
   const PathResult<6> path = continuePath<6>(Q, start, opt, 1.0);
   sol.steps = path.steps;
   sol.rejected = path.rejected;
@@ -866,6 +968,46 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
     sol.last.message = "the last equilibrium on the pose path";
     sol.stopped_at = Q.fraction(path.t_reached);
     sol.message += " (path fraction " + num(sol.stopped_at, 4) + " of the whole path from the straight pose)";
+    const std::size_t said = sol.message.size();
+    const bool segmented = !Q.symmetric && opt.multiple_shooting &&
+                           path.end.x.head<3>().norm() >= kSegmentedTension &&
+                           segmentedRest(rod, path.end, at, tip, how, &sol);
+    if (!segmented && path.stalled) {
+      // The segments did not get through either (e.g. a planar rod near the homoclinic orbit, whose chart has no
+      // exact derivative): the single chart's continuation goes on from where it gave up, in its small steps.
+      PoseProblem R = Q;
+      R.r0 = at.position;
+      R.q0 = at.orientation;
+      R.sqrt_start = -1.0;
+      R.stall_tension = 0.0;
+      R.evals = 0;
+      const double f0 = sol.stopped_at;
+      ClampedOptions ro = opt;
+      ro.max_steps = std::max(1, opt.max_steps - path.steps - path.rejected);
+      const PathResult<6> rest = continuePath<6>(R, path.end, ro, 1e-3);
+      sol.steps += rest.steps;
+      sol.rejected += rest.rejected;
+      const std::string seg_why = sol.message.substr(said);  // the segments' reason, if they ran
+      if (rest.ok) {
+        sol.selected = makeEquilibrium<6>(R, rest.end, poseResidual(rest.end.chart, tip),
+                                          path.iterations + rest.iterations + start.iterations);
+        sol.status = sol.selected.status;
+        sol.message = how + " in " + std::to_string(sol.steps) + " steps, in small ones from path fraction " +
+                      num(f0, 4) + seg_why;
+        sol.selected.message = sol.message;
+        sol.stopped_at = 1.0;
+        sol.last = ClampedEquilibrium();
+      } else {
+        Pose at2;
+        R.target(rest.t_reached, &at2.position, &at2.orientation);
+        stopped<6>(R, rest, poseResidual(rest.end.chart, at2), &sol);
+        sol.last.message = "the last equilibrium on the pose path";
+        sol.stopped_at = f0 + rest.t_reached * (1.0 - f0);
+        sol.message += " (path fraction " + num(sol.stopped_at, 4) + " of the whole path from the straight pose, in "
+                       "small steps from " + num(f0, 4) + seg_why + ")";
+      }
+      Q.evals += R.evals;
+    }
   }
   (void)L;
   (void)A;
@@ -1094,6 +1236,7 @@ ClampedEquilibrium equilibriumAt(const PathProblem<N>& P, const VecN<N>& x, Resi
 }  // namespace
 
 Vec3 rotationVector(const Quat& q) { return core::rotationVector(q); }
+Eigen::Matrix3d leftJacobianInverse(const Vec3& th) { return core::leftJacobianInverse(th); }
 
 bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int max_it, long* evals) {
   const PoseProblem P = fixedPose(rod, tip, symmetric);

@@ -1,0 +1,45 @@
+// Internal to the core (not installed): CLAMPED_POSE by multiple shooting on the closed-form chart, for a held tip
+// under a tension so high that the base-wrench chart alone cannot be solved in double precision (clamped_solve.cpp
+// calls it where its continuation stalls).
+//
+// Why: the tip pose's sensitivity to the base wrench grows like exp(L sqrt(T/A)) under a tension T (the Jacobi
+// fields of a rod under tension). At T ~ 300 A/L^2 one ulp of the base wrench moves the tip by ~1e-10 L and the
+// pose Jacobian's condition number passes 1e7, so the continuation of the base wrench stalls (issue 15: 14 of 100
+// random held poses near the reach with the end turned far, whose stable equilibria carry 300-600 A/L^2).
+// Cutting the rod into K segments divides the exponent by K: each segment's chart starts at its own pose with the
+// local wrench, and Newton solves for the base wrench and the K - 1 inner poses together.
+#pragma once
+
+#include <string>
+
+#include "helix_rod/equilibria/clamped.h"
+
+namespace helix_rod::core {
+namespace clamped_internal {
+
+/// The result of segmentedPoseContinuation.
+struct SegmentedPoseResult {
+  bool ok = false;          ///< reached the end of the path
+  double reached = 0.0;     ///< the path fraction reached (0 .. 1 of the path from `from` to `to`)
+  Vec3 base_force = Vec3::Zero();   ///< n [N] at the fraction reached
+  Vec3 base_moment = Vec3::Zero();  ///< m(0) [N m] at the fraction reached
+  double residual = 0.0;    ///< the segments' largest mismatch (scaled pose, as the solver's residual) at the end
+  int segments = 0;         ///< K
+  int steps = 0, rejected = 0;
+  long evaluations = 0;     ///< segment charts evaluated
+  std::string why;          ///< why it stopped short (empty when ok)
+};
+
+/**
+ * Continuation of the equilibrium with base wrench (@p n, @p m0), whose tip pose is @p from, along the path of
+ * tip poses from @p from to @p to (position linear, orientation slerp), solved by multiple shooting with
+ * @p segments equal segments of the rod. Each step: secant predictor, Newton on the 6 K unknowns (scaled base
+ * wrench, inner positions r_k / L and rotation vectors), Jacobian by central differences of the segments'
+ * charts. A step is refused when det of the Jacobian changes sign (a fold on the path: as the continuation of
+ * clamped_solve.cpp, the quasi-static rod snaps there) or when it moves the unknowns far.
+ */
+SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, const Pose& from,
+                                              const Pose& to, int segments = 12, int max_steps = 400);
+
+}  // namespace clamped_internal
+}  // namespace helix_rod::core
