@@ -606,6 +606,49 @@ TEST(ClampedSearch, BeyondWhatOneChartRepresentsTheAnswerSaysSoAndShowsNoNoise) 
   for (const ClampedEquilibrium& e : sol.others) EXPECT_LT(e.residual, 1e-5) << e.message;
 }
 
+TEST(ClampedSearch, ADeadLoadPullingHardIsAnsweredStable) {
+  // A cantilever pulled at 300 and 500 A/L^2 along a direction across it, with a tip moment of 5 A/L: the rod bends
+  // at the base and lines up with the force, the most common stable equilibrium there is. The single-chart
+  // continuation of the load stalls at ~215 A/L^2 for every direction (the tip moment's residual amplifies the
+  // chart's rounding like |F| L^2/A exp(L sqrt(T/A))); the multiple shooting reaches the load. Independent check:
+  // the discrete cantilever (its own Newton on the discretised energy, no chart) started from the product's shape,
+  // at N = 64 and 128: its tip approaches the product's, and its Hessian (N = 64) is positive definite.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  const Eigen::Matrix3d D0 = clampBaseState(Vec3::Zero(), Vec3::Zero()).D;
+  for (double f : {300.0, 500.0}) {
+    const Vec3 F = Vec3(-0.57, 0.51, -0.64).normalized() * (f * A / (L * L));
+    const Vec3 M = Vec3(0.3, -0.8, 0.5) * (5.0 * A / L);
+    ClampedSolution sol = solveClampedWrench(rod, F, M);
+    const SettledRod s = settleClamped(rod, &sol, ClampedTarget{false, F, M, Pose()});
+    ASSERT_TRUE(sol.ok()) << sol.message;
+    EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
+    const ClampedEquilibrium& e = sol.selected;
+    EXPECT_LT(e.residual, 1e-5) << sol.message;
+    double err[2];
+    const std::size_t Ns[2] = {64, 128};
+    for (int i = 0; i < 2; ++i) {
+      const std::size_t N = Ns[i];
+      DiscreteRod dr(rod.stiffness, L, N);
+      dr.setClamp(Vec3::Zero(), D0);
+      dr.setLoad(F, M);
+      std::vector<Vec3> nodes(N + 1);
+      for (std::size_t j = 0; j <= N; ++j) nodes[j] = clampedPose(e.rod, L * double(j) / double(N)).position;
+      dr.setFromNodes(nodes);
+      const DiscreteRodResult r = dr.solve();
+      ASSERT_TRUE(r.converged || r.rounding_floor) << r.message;
+      err[i] = (dr.tipPosition() - e.tip_pose.position).norm() / L;
+      std::printf("[ search   ] dead load %.0f A/L^2: discrete N = %zu tip off by %.2e L\n", f, N, err[i]);
+      if (i > 0) continue;
+      const DiscreteHessian H = dr.cantileverHessian();  // (its central differences cost O(N^2) gradients)
+      ASSERT_TRUE(H.ok) << H.message;
+      EXPECT_GT(H.min_eigenvalue, 0.0) << N;
+    }
+    EXPECT_LT(err[1], 0.4 * err[0]);  // O(1/N^2): a quarter
+    EXPECT_LT(err[1], 1e-3);
+  }
+}
+
 TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {
   // A chart of the steel rod (d = 2 mm) whose parts about 0.78 L apart along it come 1.76 mm close: the node's
   // adaptive samples (chord deviation 0.01 d) miss it point by point (2.0 mm); curveSelfContact finds it, and its

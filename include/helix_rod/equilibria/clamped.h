@@ -263,6 +263,13 @@ struct ClampedSolution {
   /// quasi-static rod snaps (issue 10 finds the equilibrium it snaps to).
   ClampedEquilibrium last;
   double stopped_at = 1.0;
+  /// NO_EQUILIBRIUM where the continuation stopped short of a fold: it stalled under a tension the base-wrench chart
+  /// cannot resolve (ClampedOptions::multiple_shooting) and neither the segments nor its own small steps got
+  /// through before its step budget ran out; not where steps below min_step fail.
+  bool stalled = false;
+  /// The multiple shooting reached the target, but one base-wrench chart cannot represent its equilibrium (its tip
+  /// off by more than 1e-5: a tension beyond ~600 A/L^2); the message says so.
+  bool beyond_chart = false;
   int steps = 0;           ///< continuation steps accepted
   int rejected = 0;        ///< continuation steps rejected (halved)
   long evaluations = 0;    ///< chart evaluations (closed-form residuals)

@@ -101,6 +101,12 @@ struct PathProblem {
   virtual double floor(const VecN<N>& x, double t) const = 0;
   /// The base wrench of x.
   virtual void wrench(const VecN<N>& x, double t, Vec3* n, Vec3* m0) const = 0;
+  /// The scaled force |n| L^2/A at x (stall_tension's measure).
+  double tension(const VecN<N>& x, double t) const {
+    Vec3 n, m0;
+    wrench(x, t, &n, &m0);
+    return n.norm() * rod.length * rod.length / rod.stiffness.A;
+  }
 };
 
 /// CLAMPED_WRENCH: x = m(0) L/A; R = (m(L) - M) L/A with n = F along the load path (F, M)(t).
@@ -413,6 +419,7 @@ struct PathResult {
   std::string note;  ///< bifurcations passed
   std::string why;   ///< why it stopped
   bool stalled = false;  ///< stopped early under a tension (PathProblem::stall_tension), not at min_step
+  bool at_fold = false;  ///< stopped because steps below min_step fail (a fold, or a stretch it cannot resolve)
 };
 
 /// Continuation of p0 (a solution at t = 0 with its Jacobian) to t = 1 (clamped.h, solveClampedWrench).
@@ -509,13 +516,14 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     } else {
       ++out.rejected;
       h *= 0.25;
-      if (P.stall_tension > 0.0 && h < 1e-3 && cur.x.template head<3>().norm() >= P.stall_tension) {
+      if (P.stall_tension > 0.0 && h < 1e-3 && P.tension(cur.x, t) >= P.stall_tension) {
         out.why = "the continuation stalls at t = " + num(t, 4) + " under a tension |n| L^2/A = " +
-                  num(cur.x.template head<3>().norm(), 4) + " (steps below 1e-3 of the path fail)";
+                  num(P.tension(cur.x, t), 4) + " (steps below 1e-3 of the path fail)";
         out.stalled = true;
         break;
       }
       if (h < opt.min_step) {
+        out.at_fold = true;
         out.why = "the continuation cannot get past t = " + num(t, 4) +
                   " (steps below " + num(opt.min_step, 4) + " fail: the path reaches a fold, a limit point where the "
                   "quasi-statically loaded rod snaps, or a stretch the continuation cannot resolve; "
@@ -605,6 +613,7 @@ void collectOthers(const PathProblem<N>& P, const std::vector<VecN<N>>& starts, 
 template <int N>
 void stopped(const PathProblem<N>& P, const PathResult<N>& path, double residual, ClampedSolution* sol) {
   sol->status = Status::NO_EQUILIBRIUM;
+  sol->stalled = path.stalled;
   sol->message = path.why;
   sol->selected.status = Status::NO_EQUILIBRIUM;
   sol->selected.message = path.why;
@@ -662,7 +671,13 @@ void searchWrench(const WrenchProblem& P, const Vec3& F, const Vec3& M, const Cl
   const double A = rod.stiffness.A, L = rod.length;
   std::vector<VecN<3>> found;
   if (sol->selected.ok()) found.push_back(sol->selected.base_moment * (L / A));
-  addSearched<3>(searchClampedWrench(rod, F, M, opt.search), rod, &found, sol);
+  // As searchPose: a stable selected equilibrium is the answer the fallback is there for (a hard pull, 500 A/L^2:
+  // 12 s of fallback continuations against 0.1 s).
+  ClampedSearchOptions so = opt.search;
+  if (so.neighbour_fallback && sol->selected.ok() &&
+      clampedStability(rod, sol->selected, clampedBoundary(false)).stability == Stability::STABLE)
+    so.neighbour_fallback = false;
+  addSearched<3>(searchClampedWrench(rod, F, M, so), rod, &found, sol);
   std::vector<VecN<3>> starts;
   starts.push_back(VecN<3>::Zero());
   const VecN<3> straight = (M + Vec3(L, 0, 0).cross(F)) * (L / A);
@@ -673,6 +688,79 @@ void searchWrench(const WrenchProblem& P, const Vec3& F, const Vec3& M, const Cl
   for (const Vec3& e : {Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1), Vec3(1, 0, 0), Vec3(-1, 0, 0)})
     starts.push_back(straight + 2.0 * kPi * e);
   collectOthers<3>(P, starts, opt, &found, sol, [&](const ClampedRod& c) { return wrenchResidual(c, F, M); });
+}
+
+/// Above this scaled tension |n| L^2/A a stalled continuation (held tip or dead load) is taken on by multiple shooting
+/// (segmented_pose.h): the base-wrench chart's sensitivity exp(L sqrt(T/A)) passes 1e3 here, and the continuation
+/// stalls from ~110 A/L^2 on (issue 15's poses near the reach); below it a stall is a fold or a stretch the chart
+/// resolves, which the segments would only pay for again.
+constexpr double kSegmentedTension = 50.0;
+/// Above this scaled tension a continuation whose steps fall below 1e-3 of the path stops there and hands over to
+/// the multiple shooting (PathProblem::stall_tension).
+constexpr double kStallTension = 100.0;
+/// The largest tip error (scaled pose residual) of the base-wrench chart of a multiple-shooting answer: about
+/// |n| L^2/A <= 600 (the chart's rounding grows like exp(L sqrt(T/A)): 2e-6 at 577, 2 at 2983).
+constexpr double kSegmentedResidual = 1e-5;
+/// Segments of that multiple shooting: sqrt(T) L / K <= 3 up to T = 1300 A/L^2.
+constexpr int kSegments = 12;
+
+/// The rest of a load path that stalled at @p end (at the load @p Ft, @p Mt, path fraction @p l0) to (@p F, @p M) by
+/// multiple shooting, as segmentedRest for a held tip.
+bool segmentedWrenchRest(const Rod& rod, const Point<3>& end, const Vec3& Ft, const Vec3& Mt, const Vec3& F,
+                         const Vec3& M, double l0, const std::string& how, ClampedSolution* sol) {
+  const double A = rod.stiffness.A, L = rod.length;
+  const clamped_internal::SegmentedPoseResult seg =
+      clamped_internal::segmentedWrenchContinuation(rod, end.x * (A / L), Ft, Mt, F, M, kSegments);
+  sol->evaluations += seg.evaluations;
+  if (!seg.ok) {
+    sol->message += "; multiple shooting (" + std::to_string(seg.segments) + " segments) from there stopped at lambda = " +
+                    num(l0 + seg.reached * (1.0 - l0), 4) + ": " + seg.why;
+    return false;
+  }
+  ClampedRod c = clampedRod(rod, F, seg.base_moment);
+  if (!c.ok) return false;
+  double res = wrenchResidual(c, F, M);
+  {
+    // Polished on the single chart where its rounding allows (segmentedRest).
+    WrenchProblem W;
+    W.rod = rod;
+    W.F0 = W.F1 = F;
+    W.M0 = W.M1 = M;
+    W.central = true;
+    Point<3> p;
+    p.x = seg.base_moment * (L / A);
+    const VecN<3> x0 = p.x;
+    if (newton<3>(W, 1.0, &p, 6, false, true) && p.chart.ok) {
+      const double pr = wrenchResidual(p.chart, F, M);
+      if (pr < res && (p.x - x0).lpNorm<Eigen::Infinity>() <= 1e-6 * (1.0 + x0.lpNorm<Eigen::Infinity>())) {
+        c = p.chart;
+        res = pr;
+      }
+    }
+    sol->evaluations += W.evals;
+  }
+  if (!(res <= kSegmentedResidual)) {
+    sol->beyond_chart = true;
+    sol->message += "; multiple shooting (" + std::to_string(seg.segments) + " segments) reaches the load, where the "
+                    "tension |n| L^2/A = " + num(F.norm() * L * L / A, 4) + " is beyond what one base-wrench chart "
+                    "represents: its tip moment is off by " + num(res, 2) + " (relative; limit " +
+                    num(kSegmentedResidual, 2) + ")";
+    return false;
+  }
+  ClampedEquilibrium e = clampedEquilibrium(c);
+  e.residual = res;
+  e.iterations = end.iterations;
+  e.message = how + " to lambda = " + num(l0, 4) + ", where the tension (|n| L^2/A = " +
+              num(Ft.norm() * L * L / A, 4) + ") made the base-wrench chart too ill-conditioned to go on, then by "
+              "multiple shooting (" + std::to_string(seg.segments) + " segments, " + std::to_string(seg.steps) +
+              " steps): the segments meet to " + num(seg.residual, 2) + ", the base-wrench chart alone meets the tip "
+              "load to " + num(res, 2);
+  sol->selected = e;
+  sol->status = e.status;
+  sol->message = e.message;
+  sol->stopped_at = 1.0;
+  sol->last = ClampedEquilibrium();
+  return true;
 }
 
 ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0, const Vec3& M0, const Vec3& F,
@@ -687,6 +775,9 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
   P.M0 = M0;
   P.F1 = F;
   P.M1 = M;
+  // (Not along an exactly axial load: its circles of solutions need the chart's minimum-norm steps.)
+  const bool axial = axisymmetricLoad(F0, M0) && axisymmetricLoad(F, M);
+  if (!axial && opt.multiple_shooting) P.stall_tension = kStallTension;
   const PathResult<3> path = continuePath<3>(P, start, opt, 1.0);
   sol.steps = path.steps;
   sol.rejected = path.rejected;
@@ -702,6 +793,45 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
     stopped<3>(P, path, wrenchResidual(path.end.chart, Ft, Mt), &sol);
     sol.last.message = "the last equilibrium on the load path, at lambda = " + num(path.t_reached, 4);
     sol.stopped_at = path.t_reached;
+    const std::string how = cold ? "continued from the unloaded rod" : "continued from the previous equilibrium";
+    const std::size_t said = sol.message.size();
+    const bool segmented = !axial && opt.multiple_shooting &&
+                           P.tension(path.end.x, path.t_reached) >= kSegmentedTension &&
+                           segmentedWrenchRest(rod, path.end, Ft, Mt, F, M, path.t_reached, how, &sol);
+    if (!segmented && path.stalled) {
+      // The segments did not get through: the single chart's continuation goes on from where it gave up.
+      WrenchProblem R = P;
+      R.F0 = Ft;
+      R.M0 = Mt;
+      R.stall_tension = 0.0;
+      R.evals = 0;
+      const double l0 = path.t_reached;
+      ClampedOptions ro = opt;
+      ro.max_steps = std::max(1, opt.max_steps - path.steps - path.rejected);
+      const PathResult<3> rest = continuePath<3>(R, path.end, ro, 1e-3);
+      sol.steps += rest.steps;
+      sol.rejected += rest.rejected;
+      const std::string seg_why = sol.message.substr(said);
+      if (rest.ok) {
+        sol.selected = makeEquilibrium<3>(R, rest.end, wrenchResidual(rest.end.chart, F, M),
+                                          path.iterations + rest.iterations);
+        sol.status = sol.selected.status;
+        sol.message = how + " in " + std::to_string(sol.steps) + " steps, in small ones from lambda = " + num(l0, 4) +
+                      seg_why;
+        sol.selected.message = sol.message;
+        sol.stopped_at = 1.0;
+        sol.last = ClampedEquilibrium();
+      } else {
+        Vec3 F2, M2;
+        R.load(rest.t_reached, &F2, &M2);
+        stopped<3>(R, rest, wrenchResidual(rest.end.chart, F2, M2), &sol);
+        sol.stalled = sol.beyond_chart || !rest.at_fold;  // it had stalled under the tension, then ran out of steps
+        sol.stopped_at = l0 + rest.t_reached * (1.0 - l0);
+        sol.last.message = "the last equilibrium on the load path, at lambda = " + num(sol.stopped_at, 4);
+        sol.message += " (at lambda = " + num(sol.stopped_at, 4) + ", in small steps from " + num(l0, 4) + seg_why + ")";
+      }
+      P.evals += R.evals;
+    }
   }
   if (opt.find_others) searchWrench(P, F, M, opt, &sol);
   sol.evaluations = P.evals;
@@ -802,20 +932,6 @@ std::string checkPoseInput(const Rod& rod, const Pose& tip) {
   return "";
 }
 
-/// Above this scaled tension |n| L^2/A a stalled pose continuation is taken on by multiple shooting
-/// (segmented_pose.h): the base-wrench chart's sensitivity exp(L sqrt(T/A)) passes 1e3 here, and the continuation
-/// stalls from ~110 A/L^2 on (issue 15's poses near the reach); below it a stall is a fold or a stretch the chart
-/// resolves, which the segments would only pay for again.
-constexpr double kSegmentedTension = 50.0;
-/// Above this scaled tension a continuation whose steps fall below 1e-3 of the path stops there and hands over to
-/// the multiple shooting (PathProblem::stall_tension).
-constexpr double kStallTension = 100.0;
-/// The largest tip error (scaled pose residual) of the base-wrench chart of a multiple-shooting answer: about
-/// |n| L^2/A <= 600 (the chart's rounding grows like exp(L sqrt(T/A)): 2e-6 at 577, 2 at 2983).
-constexpr double kSegmentedResidual = 1e-5;
-/// Segments of that multiple shooting: sqrt(T) L / K <= 3 up to T = 1300 A/L^2.
-constexpr int kSegments = 12;
-
 /// The rest of a pose path that stalled at @p end (its nominal target @p at) to @p tip by multiple shooting; on
 /// success sol's selected equilibrium is the one reached (its chart is the base wrench's, whose own tip pose is off
 /// by the chart's rounding amplified by exp(L sqrt(T/A)): residual says how far), else the reason is added.
@@ -858,6 +974,7 @@ bool segmentedRest(const Rod& rod, const Point<6>& end, const Pose& at, const Po
   if (!(res <= kSegmentedResidual)) {
     // The equilibrium exists (the segments meet), but an answer is one base-wrench chart, and this one's tension
     // amplifies its rounding past a usable shape (its verdict, energy and samples would be the chart's noise).
+    sol->beyond_chart = true;
     sol->message += "; multiple shooting (" + std::to_string(seg.segments) + " segments) reaches the target, where the "
                     "tension |n| L^2/A = " + num(seg.base_force.norm() * L * L / A, 4) + " is beyond what one "
                     "base-wrench chart represents: its tip is off by " + num(res, 2) + " L (limit " +
@@ -1001,6 +1118,7 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
         Pose at2;
         R.target(rest.t_reached, &at2.position, &at2.orientation);
         stopped<6>(R, rest, poseResidual(rest.end.chart, at2), &sol);
+        sol.stalled = sol.beyond_chart || !rest.at_fold;  // it had stalled under the tension, then ran out of steps
         sol.last.message = "the last equilibrium on the pose path";
         sol.stopped_at = f0 + rest.t_reached * (1.0 - f0);
         sol.message += " (path fraction " + num(sol.stopped_at, 4) + " of the whole path from the straight pose, in "

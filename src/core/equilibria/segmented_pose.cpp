@@ -31,6 +31,13 @@ Quat expMap(const Vec3& w) {
   return Quat(Eigen::AngleAxisd(a, w / a));
 }
 
+/// What the rod's end must meet: a held tip's pose, or (dead) the tip load: n = F and m(L) = M.
+struct Target {
+  bool dead = false;
+  Pose tip;
+  Vec3 F = Vec3::Zero(), M = Vec3::Zero();
+};
+
 /// The unknowns: the base wrench and the start pose of every segment (r[0] = 0, Q[0] = identity: the base).
 struct State {
   Vec3 n = Vec3::Zero(), m0 = Vec3::Zero();
@@ -57,17 +64,24 @@ struct Problem {
     return r->allFinite() && Q->coeffs().allFinite();
   }
 
-  /// Block k of the residual: the end of segment k against the start of segment k + 1 (the target for the last).
-  Vec6 block(const State& s, int k, const Vec3& Er, const Quat& EQ, const Pose& tip) const {
-    const Vec3& r1 = k + 1 < K ? s.r[k + 1] : tip.position;
-    const Quat& Q1 = k + 1 < K ? s.Q[k + 1] : tip.orientation;
+  /// Block k of the residual: the end of segment k against the start of segment k + 1; for the last segment the
+  /// target's pose, or under a dead load (n - F) L^2/A and (m(L) - M) L/A with m(L) = m(0) - r(L) x n.
+  Vec6 block(const State& s, int k, const Vec3& Er, const Quat& EQ, const Target& tg) const {
+    const double A = rod.stiffness.A, L = rod.length;
     Vec6 b;
-    b.head<3>() = (Er - r1) / rod.length;
+    if (k + 1 == K && tg.dead) {
+      b.head<3>() = (s.n - tg.F) * (L * L / A);
+      b.tail<3>() = (s.m0 - Er.cross(s.n) - tg.M) * (L / A);
+      return b;
+    }
+    const Vec3& r1 = k + 1 < K ? s.r[k + 1] : tg.tip.position;
+    const Quat& Q1 = k + 1 < K ? s.Q[k + 1] : tg.tip.orientation;
+    b.head<3>() = (Er - r1) / L;
     b.tail<3>() = rotationVector(Q1.conjugate() * EQ);
     return b;
   }
 
-  bool residual(const State& s, const Pose& tip, VecX* F, std::vector<Vec3>* Er = nullptr,
+  bool residual(const State& s, const Target& tip, VecX* F, std::vector<Vec3>* Er = nullptr,
                 std::vector<Quat>* EQ = nullptr) const {
     F->resize(6 * K);
     std::vector<Vec3> er(K);
@@ -106,7 +120,7 @@ struct Problem {
   /// composed with the segment's start pose), or by central differences where the chart is near a degenerate form.
   /// The wrench's columns move every block; segment k's start pose its own block (through its chart) and block
   /// k - 1 (through the comparison only, in closed form).
-  bool jacobian(const State& s, const Pose& tip, const std::vector<Vec3>& Er, const std::vector<Quat>& EQ,
+  bool jacobian(const State& s, const Target& tip, const std::vector<Vec3>& Er, const std::vector<Quat>& EQ,
                 MatX* J) const {
     const double A = rod.stiffness.A, L = rod.length;
     J->setZero(6 * K, 6 * K);
@@ -114,7 +128,8 @@ struct Problem {
       const Eigen::Matrix3d Rk = s.Q[k].toRotationMatrix();
       const Vec3 mk = s.m0 - s.r[k].cross(s.n);
       const Vec6 b = block(s, k, Er[k], EQ[k], tip);
-      const Eigen::Matrix3d Rn = k + 1 < K ? s.Q[k + 1].toRotationMatrix() : tip.orientation.toRotationMatrix();
+      const bool dead_end = k + 1 == K && tip.dead;
+      const Eigen::Matrix3d Rn = k + 1 < K ? s.Q[k + 1].toRotationMatrix() : tip.tip.orientation.toRotationMatrix();
       const Eigen::Matrix3d G = leftJacobianInverse(b.tail<3>()) * Rn.transpose();  // d rho = G (dphi_E - dtheta)
       if (k + 1 < K) {  // the next segment's start pose (only compared against)
         J->block<3, 3>(6 * k, 6 * (k + 1)) = -Eigen::Matrix3d::Identity();
@@ -141,8 +156,17 @@ struct Problem {
         E.block<3, 3>(0, 9) -= hat(Rk * P.position);
         E.block<3, 3>(3, 9) += Eigen::Matrix3d::Identity();
         Eigen::Matrix<double, 6, 12> B;
-        B.topRows<3>() = E.topRows<3>() / L;
-        B.bottomRows<3>() = G * E.bottomRows<3>();
+        if (dead_end) {
+          // d(n - F) L^2/A = d xi_n; d m(L) = dm(0) + [n]x dr(L) - [r(L)]x dn, times L/A.
+          B.setZero();
+          B.block<3, 3>(0, 0).setIdentity();
+          B.bottomRows<3>() = hat(s.n) * E.topRows<3>() * (L / A);
+          B.block<3, 3>(3, 3) += Eigen::Matrix3d::Identity();
+          B.block<3, 3>(3, 0) -= hat(Er[k]) / L;
+        } else {
+          B.topRows<3>() = E.topRows<3>() / L;
+          B.bottomRows<3>() = G * E.bottomRows<3>();
+        }
         J->block<6, 6>(6 * k, 0) = B.leftCols<6>();
         if (k > 0) J->block<6, 6>(6 * k, 6 * k) = B.rightCols<6>();
         continue;
@@ -173,7 +197,7 @@ int detSign(const Eigen::PartialPivLU<MatX>& lu) {
 }
 
 /// Newton at the fixed target @p tip from *s; on success *s is the solution and *sign the sign of det J there.
-bool newtonAt(const Problem& P, const Pose& tip, State* s, double tol, int max_it, int* sign, int* iterations) {
+bool newtonAt(const Problem& P, const Target& tip, State* s, double tol, int max_it, int* sign, int* iterations) {
   VecX F;
   std::vector<Vec3> Er;
   std::vector<Quat> EQ;
@@ -249,10 +273,10 @@ State extrapolate(const Problem& P, const State& prev, const State& cur, double 
   return o;
 }
 
-}  // namespace
-
-SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, const Pose& from,
-                                              const Pose& to, int segments, int max_steps) {
+/// The continuation of the equilibrium (@p n, @p m0) at target(0) along target(t), t in [0, 1] (segmented_pose.h).
+template <class TargetAt>
+SegmentedPoseResult segmentedContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, TargetAt target, int segments,
+                                          int max_steps) {
   SegmentedPoseResult out;
   Problem P;
   P.rod = rod;
@@ -275,8 +299,6 @@ SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, con
     cur.r[k] = pk.position;
     cur.Q[k] = pk.orientation.normalized();
   }
-  const Quat q0 = from.orientation.normalized(), q1 = to.orientation.normalized();
-  auto target = [&](double t) { return Pose{(1.0 - t) * from.position + t * to.position, q0.slerp(t, q1)}; };
   int sign = 0, its = 0;
   if (!newtonAt(P, target(0.0), &cur, 1e-12, 12, &sign, &its)) {
     out.why = "the segmented form of the start does not converge";
@@ -327,6 +349,31 @@ SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, con
   if (P.residual(cur, target(t), &F)) out.residual = F.lpNorm<Eigen::Infinity>();
   out.evaluations = P.evals;
   return out;
+}
+
+}  // namespace
+
+SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, const Pose& from,
+                                              const Pose& to, int segments, int max_steps) {
+  const Quat q0 = from.orientation.normalized(), q1 = to.orientation.normalized();
+  auto target = [&](double t) {
+    Target tg;
+    tg.tip = Pose{(1.0 - t) * from.position + t * to.position, q0.slerp(t, q1)};
+    return tg;
+  };
+  return segmentedContinuation(rod, n, m0, target, segments, max_steps);
+}
+
+SegmentedPoseResult segmentedWrenchContinuation(const Rod& rod, const Vec3& m0, const Vec3& F0, const Vec3& M0,
+                                                const Vec3& F1, const Vec3& M1, int segments, int max_steps) {
+  auto target = [&](double t) {
+    Target tg;
+    tg.dead = true;
+    tg.F = (1.0 - t) * F0 + t * F1;
+    tg.M = (1.0 - t) * M0 + t * M1;
+    return tg;
+  };
+  return segmentedContinuation(rod, F0, m0, target, segments, max_steps);
 }
 
 }  // namespace clamped_internal

@@ -1,6 +1,6 @@
-// Internal to the core (not installed): CLAMPED_POSE by multiple shooting on the closed-form chart, for a held tip
-// under a tension so high that the base-wrench chart alone cannot be solved in double precision (clamped_solve.cpp
-// calls it where its continuation stalls).
+// Internal to the core (not installed): CLAMPED_POSE and CLAMPED_WRENCH by multiple shooting on the closed-form
+// chart, for a held tip or a dead load under a tension so high that the base-wrench chart alone cannot be solved in
+// double precision (clamped_solve.cpp calls it where its continuation stalls).
 //
 // Why: the tip pose's sensitivity to the base wrench grows like exp(L sqrt(T/A)) under a tension T (the Jacobi
 // fields of a rod under tension). At T ~ 300 A/L^2 one ulp of the base wrench moves the tip by ~1e-10 L and the
@@ -40,6 +40,15 @@ struct SegmentedPoseResult {
  */
 SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, const Pose& from,
                                               const Pose& to, int segments = 12, int max_steps = 400);
+
+/**
+ * CLAMPED_WRENCH likewise: the equilibrium with base moment @p m0 under the dead load (@p F0, @p M0) continued
+ * along the load path (F, M)(t) = (1 - t)(F0, M0) + t (F1, M1); the last block of the residual is
+ * ((n - F) L^2/A, (m(L) - M) L/A), n an unknown with the rest.
+ */
+SegmentedPoseResult segmentedWrenchContinuation(const Rod& rod, const Vec3& m0, const Vec3& F0, const Vec3& M0,
+                                                const Vec3& F1, const Vec3& M1, int segments = 12,
+                                                int max_steps = 400);
 
 }  // namespace clamped_internal
 }  // namespace helix_rod::core

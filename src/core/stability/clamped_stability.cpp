@@ -553,8 +553,10 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
   // clearly stable stalled (e.g. a tip near the reach with its end turned: the tension grows and the base-wrench
   // chart's sensitivity with it, like exp(L sqrt(|n|/A))) and nothing snaps there. (A dead load's fold is where the
   // dead moment's Jacobian is singular, which the semi-tangential verdict does not see: not told apart.)
-  const bool stalled =
-      both && fold && out.verdict.stability == Stability::STABLE && out.verdict.margin > kStalledMargin;
+  // The solver also says where it stopped short of a fold (sol->stalled: its step budget, or a tension beyond what
+  // it resolves), for a dead load too.
+  const bool stalled = fold && out.verdict.stability == Stability::STABLE &&
+                       (sol->stalled || (both && out.verdict.margin > kStalledMargin));
   const std::string why =
       stalled ? "the continuation stalled at path fraction " + num(sol->stopped_at) +
                     ", not at a fold (the equilibrium there is stable, margin " + num(out.verdict.margin) + ")"
