@@ -704,6 +704,60 @@ constexpr double kSegmentedResidual = 1e-5;
 /// Segments of that multiple shooting: sqrt(T) L / K <= 3 up to T = 1300 A/L^2.
 constexpr int kSegments = 12;
 
+/// A few Newton steps of the fixed problem @p P (central differences where the chart has no exact derivative) from
+/// @p x0, a multiple-shooting answer; kept in *c, *res when they lower the residual and stay within 1e-6 (relative)
+/// of x0. The segments' base wrench reaches the end only to the chart's amplified rounding, which Newton lowers to
+/// the chart's own floor under a moderate tension (~1e-9 -> ~1e-12 at |n| L^2/A ~ 150), not under a high one.
+template <int N, class Residual>
+void polishOnChart(const PathProblem<N>& P, const VecN<N>& x0, Residual residual, ClampedRod* c, double* res) {
+  Point<N> p;
+  p.x = x0;
+  if (!newton<N>(P, 1.0, &p, 6, false, true) || !p.chart.ok) return;
+  const double pr = residual(p.chart);
+  const double moved = (p.x - x0).template lpNorm<Eigen::Infinity>();
+  if (pr < *res && moved <= 1e-6 * (1.0 + x0.template lpNorm<Eigen::Infinity>())) {
+    *c = p.chart;
+    *res = pr;
+  }
+}
+
+/// The equilibrium exists (the segments meet), but an answer is one base-wrench chart, and this one's tension
+/// amplifies its rounding past a usable shape (its verdict, energy and samples would be the chart's noise): the
+/// reason, in the message.
+void sayBeyondChart(int segments, const std::string& reached, double tension, const std::string& off,
+                    ClampedSolution* sol) {
+  sol->beyond_chart = true;
+  sol->message += "; multiple shooting (" + std::to_string(segments) + " segments) reaches the " + reached +
+                  ", where the tension |n| L^2/A = " + num(tension, 4) + " is beyond what one base-wrench chart "
+                  "represents: its " + off + " (limit " + num(kSegmentedResidual, 2) + ")";
+}
+
+/// The rest of a path that stalled under a tension (@p path) by the single chart's continuation in its small steps,
+/// from where it gave up: @p R is the rest's problem (its path from the stall point on), run without the early stop
+/// and within what is left of the step budget; its steps are added to *sol.
+template <int N>
+PathResult<N> resumeInSmallSteps(PathProblem<N>* R, const PathResult<N>& path, const ClampedOptions& opt,
+                                 ClampedSolution* sol) {
+  R->stall_tension = 0.0;
+  R->evals = 0;
+  ClampedOptions ro = opt;
+  ro.max_steps = std::max(1, opt.max_steps - path.steps - path.rejected);
+  const PathResult<N> rest = continuePath<N>(*R, path.end, ro, 1e-3);
+  sol->steps += rest.steps;
+  sol->rejected += rest.rejected;
+  return rest;
+}
+
+/// The equilibrium @p e that the multiple shooting or the resumed continuation reached at the path's end becomes the
+/// solution's selected one.
+void adoptReached(const ClampedEquilibrium& e, ClampedSolution* sol) {
+  sol->selected = e;
+  sol->status = e.status;
+  sol->message = e.message;
+  sol->stopped_at = 1.0;
+  sol->last = ClampedEquilibrium();
+}
+
 /// The rest of a load path that stalled at @p end (at the load @p Ft, @p Mt, path fraction @p l0) to (@p F, @p M) by
 /// multiple shooting, as segmentedRest for a held tip.
 bool segmentedWrenchRest(const Rod& rod, const Point<3>& end, const Vec3& Ft, const Vec3& Mt, const Vec3& F,
@@ -713,38 +767,27 @@ bool segmentedWrenchRest(const Rod& rod, const Point<3>& end, const Vec3& Ft, co
       clamped_internal::segmentedWrenchContinuation(rod, end.x * (A / L), Ft, Mt, F, M, kSegments);
   sol->evaluations += seg.evaluations;
   if (!seg.ok) {
-    sol->message += "; multiple shooting (" + std::to_string(seg.segments) + " segments) from there stopped at lambda = " +
-                    num(l0 + seg.reached * (1.0 - l0), 4) + ": " + seg.why;
+    sol->message += "; multiple shooting (" + std::to_string(seg.segments) +
+                    " segments) from there stopped at lambda = " + num(l0 + seg.reached * (1.0 - l0), 4) + ": " +
+                    seg.why;
     return false;
   }
   ClampedRod c = clampedRod(rod, F, seg.base_moment);
   if (!c.ok) return false;
   double res = wrenchResidual(c, F, M);
   {
-    // Polished on the single chart where its rounding allows (segmentedRest).
     WrenchProblem W;
     W.rod = rod;
     W.F0 = W.F1 = F;
     W.M0 = W.M1 = M;
     W.central = true;
-    Point<3> p;
-    p.x = seg.base_moment * (L / A);
-    const VecN<3> x0 = p.x;
-    if (newton<3>(W, 1.0, &p, 6, false, true) && p.chart.ok) {
-      const double pr = wrenchResidual(p.chart, F, M);
-      if (pr < res && (p.x - x0).lpNorm<Eigen::Infinity>() <= 1e-6 * (1.0 + x0.lpNorm<Eigen::Infinity>())) {
-        c = p.chart;
-        res = pr;
-      }
-    }
+    const VecN<3> x0 = seg.base_moment * (L / A);
+    polishOnChart<3>(W, x0, [&](const ClampedRod& ch) { return wrenchResidual(ch, F, M); }, &c, &res);
     sol->evaluations += W.evals;
   }
   if (!(res <= kSegmentedResidual)) {
-    sol->beyond_chart = true;
-    sol->message += "; multiple shooting (" + std::to_string(seg.segments) + " segments) reaches the load, where the "
-                    "tension |n| L^2/A = " + num(F.norm() * L * L / A, 4) + " is beyond what one base-wrench chart "
-                    "represents: its tip moment is off by " + num(res, 2) + " (relative; limit " +
-                    num(kSegmentedResidual, 2) + ")";
+    sayBeyondChart(seg.segments, "load", F.norm() * L * L / A, "tip moment is off by " + num(res, 2) + " (relative)",
+                   sol);
     return false;
   }
   ClampedEquilibrium e = clampedEquilibrium(c);
@@ -755,11 +798,7 @@ bool segmentedWrenchRest(const Rod& rod, const Point<3>& end, const Vec3& Ft, co
               "multiple shooting (" + std::to_string(seg.segments) + " segments, " + std::to_string(seg.steps) +
               " steps): the segments meet to " + num(seg.residual, 2) + ", the base-wrench chart alone meets the tip "
               "load to " + num(res, 2);
-  sol->selected = e;
-  sol->status = e.status;
-  sol->message = e.message;
-  sol->stopped_at = 1.0;
-  sol->last = ClampedEquilibrium();
+  adoptReached(e, sol);
   return true;
 }
 
@@ -803,24 +842,15 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
       WrenchProblem R = P;
       R.F0 = Ft;
       R.M0 = Mt;
-      R.stall_tension = 0.0;
-      R.evals = 0;
       const double l0 = path.t_reached;
-      ClampedOptions ro = opt;
-      ro.max_steps = std::max(1, opt.max_steps - path.steps - path.rejected);
-      const PathResult<3> rest = continuePath<3>(R, path.end, ro, 1e-3);
-      sol.steps += rest.steps;
-      sol.rejected += rest.rejected;
+      const PathResult<3> rest = resumeInSmallSteps<3>(&R, path, opt, &sol);
       const std::string seg_why = sol.message.substr(said);
       if (rest.ok) {
-        sol.selected = makeEquilibrium<3>(R, rest.end, wrenchResidual(rest.end.chart, F, M),
-                                          path.iterations + rest.iterations);
-        sol.status = sol.selected.status;
-        sol.message = how + " in " + std::to_string(sol.steps) + " steps, in small ones from lambda = " + num(l0, 4) +
-                      seg_why;
-        sol.selected.message = sol.message;
-        sol.stopped_at = 1.0;
-        sol.last = ClampedEquilibrium();
+        ClampedEquilibrium e = makeEquilibrium<3>(R, rest.end, wrenchResidual(rest.end.chart, F, M),
+                                                  path.iterations + rest.iterations);
+        e.message = how + " in " + std::to_string(sol.steps) + " steps, in small ones from lambda = " + num(l0, 4) +
+                    seg_why;
+        adoptReached(e, &sol);
       } else {
         Vec3 F2, M2;
         R.load(rest.t_reached, &F2, &M2);
@@ -828,7 +858,8 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
         sol.stalled = sol.beyond_chart || !rest.at_fold;  // it had stalled under the tension, then ran out of steps
         sol.stopped_at = l0 + rest.t_reached * (1.0 - l0);
         sol.last.message = "the last equilibrium on the load path, at lambda = " + num(sol.stopped_at, 4);
-        sol.message += " (at lambda = " + num(sol.stopped_at, 4) + ", in small steps from " + num(l0, 4) + seg_why + ")";
+        sol.message +=
+            " (at lambda = " + num(sol.stopped_at, 4) + ", in small steps from " + num(l0, 4) + seg_why + ")";
       }
       P.evals += R.evals;
     }
@@ -951,34 +982,19 @@ bool segmentedRest(const Rod& rod, const Point<6>& end, const Pose& at, const Po
   if (!c.ok) return false;
   double res = poseResidual(c, tip);
   {
-    // Polished on the single chart where its rounding allows (a few Newton steps at the target, kept if closer):
-    // the segments' base wrench reaches the tip only to the chart's amplified rounding, which Newton can lower to
-    // the chart's own floor under a moderate tension (~1e-9 -> ~1e-12 at |n| L^2/A ~ 150), not under a high one.
     PoseProblem F;
     F.rod = rod;
     F.r0 = F.r1 = tip.position;
     F.q0 = F.q1 = tip.orientation.normalized();
     F.central = true;
-    Point<6> p;
-    p.x << seg.base_force * (L * L / A), seg.base_moment * (L / A);
-    const VecN<6> x0 = p.x;
-    if (newton<6>(F, 1.0, &p, 6, false, true) && p.chart.ok) {
-      const double pr = poseResidual(p.chart, tip);
-      if (pr < res && (p.x - x0).lpNorm<Eigen::Infinity>() <= 1e-6 * (1.0 + x0.lpNorm<Eigen::Infinity>())) {
-        c = p.chart;
-        res = pr;
-      }
-    }
+    VecN<6> x0;
+    x0 << seg.base_force * (L * L / A), seg.base_moment * (L / A);
+    polishOnChart<6>(F, x0, [&](const ClampedRod& ch) { return poseResidual(ch, tip); }, &c, &res);
     sol->evaluations += F.evals;
   }
   if (!(res <= kSegmentedResidual)) {
-    // The equilibrium exists (the segments meet), but an answer is one base-wrench chart, and this one's tension
-    // amplifies its rounding past a usable shape (its verdict, energy and samples would be the chart's noise).
-    sol->beyond_chart = true;
-    sol->message += "; multiple shooting (" + std::to_string(seg.segments) + " segments) reaches the target, where the "
-                    "tension |n| L^2/A = " + num(seg.base_force.norm() * L * L / A, 4) + " is beyond what one "
-                    "base-wrench chart represents: its tip is off by " + num(res, 2) + " L (limit " +
-                    num(kSegmentedResidual, 2) + ")";
+    sayBeyondChart(seg.segments, "target", seg.base_force.norm() * L * L / A, "tip is off by " + num(res, 2) + " L",
+                   sol);
     return false;
   }
   ClampedEquilibrium e = clampedEquilibrium(c);
@@ -990,11 +1006,7 @@ bool segmentedRest(const Rod& rod, const Point<6>& end, const Pose& at, const Po
               " steps; |n| L^2/A = " + num(seg.base_force.norm() * L * L / A, 4) + " at the target): the segments "
               "meet to " + num(seg.residual, 2) + ", the base-wrench chart alone reaches the tip to " +
               num(e.residual, 2);
-  sol->selected = e;
-  sol->status = e.status;
-  sol->message = e.message;
-  sol->stopped_at = 1.0;
-  sol->last = ClampedEquilibrium();
+  adoptReached(e, sol);
   return true;
 }
 
@@ -1096,24 +1108,15 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
       R.r0 = at.position;
       R.q0 = at.orientation;
       R.sqrt_start = -1.0;
-      R.stall_tension = 0.0;
-      R.evals = 0;
       const double f0 = sol.stopped_at;
-      ClampedOptions ro = opt;
-      ro.max_steps = std::max(1, opt.max_steps - path.steps - path.rejected);
-      const PathResult<6> rest = continuePath<6>(R, path.end, ro, 1e-3);
-      sol.steps += rest.steps;
-      sol.rejected += rest.rejected;
+      const PathResult<6> rest = resumeInSmallSteps<6>(&R, path, opt, &sol);
       const std::string seg_why = sol.message.substr(said);  // the segments' reason, if they ran
       if (rest.ok) {
-        sol.selected = makeEquilibrium<6>(R, rest.end, poseResidual(rest.end.chart, tip),
-                                          path.iterations + rest.iterations + start.iterations);
-        sol.status = sol.selected.status;
-        sol.message = how + " in " + std::to_string(sol.steps) + " steps, in small ones from path fraction " +
-                      num(f0, 4) + seg_why;
-        sol.selected.message = sol.message;
-        sol.stopped_at = 1.0;
-        sol.last = ClampedEquilibrium();
+        ClampedEquilibrium e = makeEquilibrium<6>(R, rest.end, poseResidual(rest.end.chart, tip),
+                                                  path.iterations + rest.iterations + start.iterations);
+        e.message = how + " in " + std::to_string(sol.steps) + " steps, in small ones from path fraction " +
+                    num(f0, 4) + seg_why;
+        adoptReached(e, &sol);
       } else {
         Pose at2;
         R.target(rest.t_reached, &at2.position, &at2.orientation);
