@@ -865,7 +865,7 @@ ClampedSolution runWrench(const Rod& rod, const Point<3>& start, const Vec3& F0,
     }
   }
   if (opt.find_others) searchWrench(P, F, M, opt, &sol);
-  sol.evaluations = P.evals;
+  sol.evaluations += P.evals;  // (plus the multiple shooting's, counted as it ran)
   sol.solve_time = secondsSince(t0);
   return sol;
 }
@@ -1134,7 +1134,7 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   (void)A;
   (void)C;
   if (opt.find_others) searchPose(Q, tip, opt, &sol);
-  sol.evaluations = P.evals + Q.evals;
+  sol.evaluations += P.evals + Q.evals;  // (plus the multiple shooting's, counted as it ran)
   sol.solve_time = secondsSince(t0);
   return sol;
 }
