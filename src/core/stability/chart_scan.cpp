@@ -162,14 +162,17 @@ template <int NX, typename Zm, typename Fields, typename Slope>
 ScanOutcome chartScan(double h0, double horizon, const Fields& fields, const Slope& slope, Zm* Zroot) {
   ScanOutcome out;
   bool failed = false;
-  RootScanner scanner([&](double x) {
-    Zm Z;
-    if (!fields(x, &Z)) {
-      failed = true;
-      return 0.0;
-    }
-    return normalisedDet<NX>(Z);
-  });
+  // Both ends (NX = 6): g(0) = 0 and g ~ x^12 at the clamp (RootScanner).
+  RootScanner scanner(
+      [&](double x) {
+        Zm Z;
+        if (!fields(x, &Z)) {
+          failed = true;
+          return 0.0;
+        }
+        return normalisedDet<NX>(Z);
+      },
+      NX == 6 ? 12 : 0);
   const int n = std::max(1, static_cast<int>(std::ceil(horizon / h0 - 1e-9)));
   const double h = horizon / n;
   bool found = false;

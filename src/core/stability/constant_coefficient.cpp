@@ -56,6 +56,61 @@ Zm mul(const Am& A, const Zm& Z) {
   return R;
 }
 
+/// M^{-1} B for small fixed sizes: LU with partial pivoting in plain loops (Eigen's fixed-size solve goes through its
+/// blocked triangular kernels, several times the arithmetic at 12 x 12).
+template <typename Am>
+Am luSolve(Am M, Am B) {
+  const int n = static_cast<int>(M.rows());
+  for (int k = 0; k < n; ++k) {
+    int p = k;
+    for (int i = k + 1; i < n; ++i)
+      if (std::abs(M(i, k)) > std::abs(M(p, k))) p = i;
+    if (p != k) {
+      M.row(k).swap(M.row(p));
+      B.row(k).swap(B.row(p));
+    }
+    const typename Am::Scalar piv = M(k, k);
+    for (int i = k + 1; i < n; ++i) {
+      const typename Am::Scalar f = M(i, k) / piv;
+      for (int j = k + 1; j < n; ++j) M(i, j) -= f * M(k, j);
+      B.row(i) -= f * B.row(k);
+    }
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    for (int k = i + 1; k < n; ++k) B.row(i) -= M(i, k) * B.row(k);
+    B.row(i) /= M(i, i);
+  }
+  return B;
+}
+
+/// exp(M) by the diagonal Pade approximant of degree 7 or 9 where the 1-norm of M allows it without scaling
+/// (Higham 2005's bounds theta_7 = 0.950, theta_9 = 2.098 for double: the same choice as Eigen's MatrixExponential),
+/// its products as plain fixed-size loops (Eigen's exp goes through its blocked GEMM, 3-4x the arithmetic's cost at
+/// 12 x 12); a larger norm falls back to Eigen's scaling and squaring. @p leftM(X) returns M X (a structured product
+/// where M has one: see BothClampedProblem).
+template <typename Am, typename LeftM>
+Am padeExp(const Am& M, const LeftM& leftM) {
+  const double l1 = M.cwiseAbs().colwise().sum().maxCoeff();
+  if (!(l1 <= 2.097847961257068)) return M.exp();
+  const Am I = Am::Identity();
+  const Am M2 = leftM(M);
+  const Am M4 = M2.lazyProduct(M2);
+  const Am M6 = M4.lazyProduct(M2);
+  Am U, V;
+  if (l1 <= 0.9504178996162932) {
+    constexpr double b[] = {17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0};
+    U = leftM(Am(b[7] * M6 + b[5] * M4 + b[3] * M2 + b[1] * I));
+    V = b[6] * M6 + b[4] * M4 + b[2] * M2 + b[0] * I;
+  } else {
+    constexpr double b[] = {17643225600.0, 8821612800.0, 2075673600.0, 302702400.0, 30270240.0,
+                            2162160.0,     110880.0,     3960.0,       90.0,        1.0};
+    const Am M8 = M6.lazyProduct(M2);
+    U = leftM(Am(b[9] * M8 + b[7] * M6 + b[5] * M4 + b[3] * M2 + b[1] * I));
+    V = b[8] * M8 + b[6] * M6 + b[4] * M4 + b[2] * M2 + b[0] * I;
+  }
+  return luSolve(Am(V - U), Am(V + U));
+}
+
 /// The propagated frame: Z (orthonormal at samples) and T with Z = Z_true(x) T, Z_true(x) = exp(x A) Z0.
 template <typename Zm, typename Tm>
 struct Checkpoint {
@@ -84,7 +139,7 @@ ScanOutcome scan(const Problem& pb, double horizon, double spacing) {
   const double h0 = spacing * std::min(0.25, 1.0 / std::max(norm, 1e-300));
   const int n = std::max(1, static_cast<int>(std::ceil(horizon / h0 - 1e-9)));
   const double h = horizon / n;
-  const Am E = (h * A).exp();
+  const Am E = padeExp(Am(h * A), [&](const Am& X) { return Am(h * pb.timesMatrix(X)); });
   if (!E.allFinite()) {
     out.message = "matrix exponential overflow";
     return out;
@@ -121,18 +176,18 @@ ScanOutcome scan(const Problem& pb, double horizon, double spacing) {
     if (dx == 0.0) return c.Z;
     if (!(taylor_x == c.x)) {
       taylor[0] = c.Z;
-      for (int k = 1; k < kTerms; ++k) taylor[k] = mul(A, taylor[k - 1]) / static_cast<double>(k);
+      for (int k = 1; k < kTerms; ++k) taylor[k] = pb.times(taylor[k - 1]) / static_cast<double>(k);
       taylor_x = c.x;
     }
     Zm r = taylor[kTerms - 1];
     for (int k = kTerms - 2; k >= 0; --k) r = (dx * r + taylor[k]).eval();
     return r;
   };
-  RootScanner scanner([&](double x) { return pb.value(propagate(checkpointBelow(x), x), x); });
+  RootScanner scanner([&](double x) { return pb.value(propagate(checkpointBelow(x), x), x); }, Problem::kLeadingPower);
   push(0.0);
   {
     double dg;
-    const double g = pb.sampleValue(Z, mul(A, Z), 0.0, &dg);
+    const double g = pb.sampleValue(Z, pb.times(Z), 0.0, &dg);
     scanner.add(0.0, g, dg);
   }
   bool found = false;
@@ -146,7 +201,7 @@ ScanOutcome scan(const Problem& pb, double horizon, double spacing) {
     push(x);
     out.steps = k;
     double dg;
-    const double g = pb.sampleValue(Z, mul(A, Z), x, &dg);
+    const double g = pb.sampleValue(Z, pb.times(Z), x, &dg);
     if (scanner.add(x, g, dg)) {
       found = true;
       break;
@@ -167,10 +222,13 @@ struct RealProblem {
   using Xm = Eigen::Matrix<double, NC, NC>;
   Am A;
   Zm Z0;
+  static constexpr int kLeadingPower = 0;  // g(0) != 0 (the cantilever's start is the identity)
+  Zm times(const Zm& Z) const { return mul(A, Z); }
+  Am timesMatrix(const Am& X) const { return A.lazyProduct(X); }
   Xm pose(const Zm& Z) const { return Z.template topRows<NC>(); }
   double value(const Zm& Z, double /*x*/) const {
-    const double gram = Z.transpose().lazyProduct(Z).determinant();
-    return gram > 0.0 ? pose(Z).determinant() / std::sqrt(gram) : 0.0;
+    const double gram = luDet<Xm>(Z.transpose().lazyProduct(Z));
+    return gram > 0.0 ? luDet<Xm>(pose(Z)) / std::sqrt(gram) : 0.0;
   }
   /// g = det X (Z orthonormal); g' = g (tr(X^{-1} X') - tr(Z^T Z')): the frame's volume changes too.
   double sampleValue(const Zm& Z, const Zm& Zd, double /*x*/, double* dg) const {
@@ -184,6 +242,42 @@ struct RealProblem {
     const Eigen::Matrix<double, NC, 1> w = T * svd.matrixV().col(NC - 1);
     return w.normalized();
   }
+};
+
+/**
+ * Both ends, with A's products by blocks. In (dr, dphi, dn, dm) A is (jacobiMatrix)
+ *   [ -W  -T   0   0 ]     W = hat(Omega), T = hat(d3), K = K^{-1} of the rod,
+ *   [  0   P   0   K ]     P = K hat(m) - W,
+ *   [  0   0  -W   0 ]     N = hat(n) T:
+ *   [  0  -N  -T  -W ]
+ * 7 of its 16 blocks are zero (the translation drives nothing, the force is only turned), so A Z costs 7 products of
+ * 3 x 3 blocks instead of a dense 12 x 12 one.
+ */
+struct BothClampedProblem : RealProblem<12, 6> {
+  /// det d(r, phi)/d(n, m(0)) ~ x^12 at the clamp (dr ~ x^3, x^2 and dphi ~ x^2, x per column pair).
+  static constexpr int kLeadingPower = 12;
+  Eigen::Matrix3d W, T, P, K, N;
+  explicit BothClampedProblem(const Am& a) {
+    A = a;
+    W = -a.block<3, 3>(0, 0);
+    T = -a.block<3, 3>(0, 3);
+    P = a.block<3, 3>(3, 3);
+    K = a.block<3, 3>(3, 9);
+    N = -a.block<3, 3>(9, 3);
+  }
+  template <int NCols>
+  Eigen::Matrix<double, 12, NCols> apply(const Eigen::Matrix<double, 12, NCols>& Z) const {
+    Eigen::Matrix<double, 12, NCols> R;
+    const auto zr = Z.template middleRows<3>(0), zp = Z.template middleRows<3>(3), zn = Z.template middleRows<3>(6),
+               zm = Z.template middleRows<3>(9);
+    R.template middleRows<3>(0) = -(W.lazyProduct(zr) + T.lazyProduct(zp));
+    R.template middleRows<3>(3) = P.lazyProduct(zp) + K.lazyProduct(zm);
+    R.template middleRows<3>(6) = -W.lazyProduct(zn);
+    R.template middleRows<3>(9) = -(N.lazyProduct(zp) + T.lazyProduct(zn) + W.lazyProduct(zm));
+    return R;
+  }
+  Zm times(const Zm& Z) const { return apply(Z); }
+  Am timesMatrix(const Am& X) const { return apply(X); }
 };
 
 /**
@@ -212,6 +306,9 @@ struct StraightProblem {
     max_imag = std::max(max_imag, std::fabs(std::imag(d)));
     return std::real(d);
   }
+  static constexpr int kLeadingPower = 0;  // unchanged: its scan is cheap
+  Zm times(const Zm& Z) const { return mul(A, Z); }
+  Am timesMatrix(const Am& X) const { return A.lazyProduct(X); }
   Xm pose(const Zm& Z) const { return Z.template topRows<NC>(); }
   double value(const Zm& Z, double x) const {
     const double gram = std::real(Z.adjoint().lazyProduct(Z).determinant());
@@ -256,8 +353,7 @@ ScanOutcome scanStraight(const Problem& pb, double horizon, double spacing) {
 ScanOutcome scanConstantBothClamped(const Coefficients& q, double c, const Vec3& Omega, bool straight,
                                     double horizon, double spacing) {
   if (!straight) {
-    RealProblem<12, 6> pb;
-    pb.A = jacobiMatrix(q, c, Omega);
+    BothClampedProblem pb(jacobiMatrix(q, c, Omega));
     pb.Z0.setZero();
     pb.Z0.bottomRows<6>().setIdentity();  // columns: dn, dm(0); pose rows: dr, dphi
     return scan(pb, horizon, spacing);

@@ -264,11 +264,14 @@ ScanOutcome scanIntegrated(const IntegrationSetup& su, const Coefficients& q0, d
     if (x > xx && side.to(&xx, x, h_max, yy.data()) != GSL_SUCCESS) eval_failed = true;
     toZ(yy.data(), pe, Zx);
   };
-  RootScanner scanner([&](double x) {
-    Eigen::MatrixXd Zx;
-    propagate(checkpointBelow(x), x, &Zx);
-    return normalisedDet(Zx, nx);
-  });
+  // Both ends (nx = 6): g(0) = 0 and g ~ x^12 at the clamp (RootScanner).
+  RootScanner scanner(
+      [&](double x) {
+        Eigen::MatrixXd Zx;
+        propagate(checkpointBelow(x), x, &Zx);
+        return normalisedDet(Zx, nx);
+      },
+      nx == 6 ? 12 : 0);
   push(0.0);
   std::vector<double> work;
   {

@@ -147,6 +147,34 @@ double brentMin(const std::function<double(double)>& f, double a, double b, doub
   return x;
 }
 
+bool RootScanner::hermiteDip(double fa, double fb, double pa, double pb, double* tbest, double* pbest) {
+  // p(t) = fa h00 + pa h10 + fb h01 + pb h11, t in [0, 1]; p'(t) = c2 t^2 + c1 t + c0.
+  const double c0 = pa, c1 = -6.0 * fa - 4.0 * pa + 6.0 * fb - 2.0 * pb, c2 = 6.0 * fa + 3.0 * pa - 6.0 * fb + 3.0 * pb;
+  auto p = [&](double t) {
+    const double t2 = t * t, t3 = t2 * t;
+    return fa * (2.0 * t3 - 3.0 * t2 + 1.0) + pa * (t3 - 2.0 * t2 + t) + fb * (-2.0 * t3 + 3.0 * t2) + pb * (t3 - t2);
+  };
+  *tbest = -1.0;
+  *pbest = std::min(fa, fb);
+  auto consider = [&](double t) {
+    if (t > 0.0 && t < 1.0 && p(t) < *pbest) {
+      *pbest = p(t);
+      *tbest = t;
+    }
+  };
+  if (std::fabs(c2) > 1e-300) {
+    const double disc = c1 * c1 - 4.0 * c2 * c0;
+    if (disc >= 0.0) {
+      const double r = std::sqrt(disc);
+      consider((-c1 + r) / (2.0 * c2));
+      consider((-c1 - r) / (2.0 * c2));
+    }
+  } else if (std::fabs(c1) > 1e-300) {
+    consider(-c0 / c1);
+  }
+  return *tbest >= 0.0 && *pbest < 0.1 * std::max(fa, fb);
+}
+
 bool RootScanner::located(double x, bool is_double) {
   root_ = x;
   double_root_ = is_double;
@@ -171,31 +199,16 @@ bool RootScanner::add(double x, double g, double dg) {
   // A dip towards 0 inside the interval: minimum of the cubic Hermite interpolant of sg g (sg = sign of g).
   const double sg = g > 0.0 ? 1.0 : -1.0;
   const double h = x - xa, fa = sg * ga, fb = sg * g, pa = sg * da * h, pb = sg * dg * h;
-  // p(t) = fa h00 + pa h10 + fb h01 + pb h11, t in [0, 1]; p'(t) = c2 t^2 + c1 t + c0.
-  const double c0 = pa, c1 = -6.0 * fa - 4.0 * pa + 6.0 * fb - 2.0 * pb, c2 = 6.0 * fa + 3.0 * pa - 6.0 * fb + 3.0 * pb;
-  auto p = [&](double t) {
-    const double t2 = t * t, t3 = t2 * t;
-    return fa * (2.0 * t3 - 3.0 * t2 + 1.0) + pa * (t3 - 2.0 * t2 + t) + fb * (-2.0 * t3 + 3.0 * t2) + pb * (t3 - t2);
-  };
-  double tbest = -1.0, pbest = std::min(fa, fb);
-  auto consider = [&](double t) {
-    if (t > 0.0 && t < 1.0 && p(t) < pbest) {
-      pbest = p(t);
-      tbest = t;
-    }
-  };
-  if (std::fabs(c2) > 1e-300) {
-    const double disc = c1 * c1 - 4.0 * c2 * c0;
-    if (disc >= 0.0) {
-      const double r = std::sqrt(disc);
-      consider((-c1 + r) / (2.0 * c2));
-      consider((-c1 - r) / (2.0 * c2));
-    }
-  } else if (std::fabs(c1) > 1e-300) {
-    consider(-c0 / c1);
+  double tbest = -1.0, pbest = 0.0;
+  if (!hermiteDip(fa, fb, pa, pb, &tbest, &pbest)) return false;
+  if (leading_power_ > 0 && xa > 0.0) {
+    // Where g grows like x^p from a zero at x = 0 (the both-ends determinant), the cubic undershoots between samples
+    // a thousand times apart and shows a dip that is not there: the dip must show in g / x^p too.
+    const double p = leading_power_, wa = std::pow(xa, -p), wb = std::pow(x, -p);
+    double tw, pw;
+    if (!hermiteDip(fa * wa, fb * wb, (pa - p * fa * h / xa) * wa, (pb - p * fb * h / x) * wb, &tw, &pw)) return false;
   }
   const double side = std::max(fa, fb);
-  if (tbest < 0.0 || !(pbest < 0.1 * side)) return false;
   const std::function<double(double)> fs = [&](double t) { return sg * eval_(t); };
   const double xc = xa + tbest * h, fc = fs(xc);
   if (fc <= 0.0) return located(brentRoot(eval_, xa, xc, ga, sg * fc, 1e-12), false);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -95,6 +96,30 @@ void detAndTrace(Mat X, Mat Xd, typename Mat::Scalar* det, typename Mat::Scalar*
   *trace = tr;
 }
 
+/// det(X) of a small real square matrix (LU with partial pivoting, plain loops, as detAndTrace).
+template <typename Mat>
+double luDet(Mat X) {
+  const int n = static_cast<int>(X.rows());
+  double d = 1.0;
+  for (int k = 0; k < n; ++k) {
+    int p = k;
+    for (int i = k + 1; i < n; ++i)
+      if (std::fabs(X(i, k)) > std::fabs(X(p, k))) p = i;
+    if (p != k) {
+      X.row(k).swap(X.row(p));
+      d = -d;
+    }
+    const double piv = X(k, k);
+    d *= piv;
+    if (piv == 0.0) return 0.0;
+    for (int i = k + 1; i < n; ++i) {
+      const double f = X(i, k) / piv;
+      for (int j = k + 1; j < n; ++j) X(i, j) -= f * X(k, j);
+    }
+  }
+  return d;
+}
+
 /// Root of f on [a, b] with f(a) f(b) <= 0 (Brent's zeroin), to |b - a| <= xtol.
 double brentRoot(const std::function<double(double)>& f, double a, double b, double fa, double fb, double xtol);
 
@@ -116,7 +141,10 @@ double brentMin(const std::function<double(double)>& f, double a, double b, doub
 class RootScanner {
  public:
   /// @p eval evaluates g at any x in the last interval added.
-  explicit RootScanner(std::function<double(double)> eval) : eval_(std::move(eval)) {}
+  /// @p leading_power: g grows like x^p from g(0) = 0 (both ends: 12 for the real determinant; 0: not used), so that
+  /// the dip test does not take that growth for a dip.
+  explicit RootScanner(std::function<double(double)> eval, int leading_power = 0)
+      : eval_(std::move(eval)), leading_power_(leading_power) {}
   /// Adds the sample (x, g, g'), x increasing (g' NaN if unknown: only sign changes are then detected). Returns
   /// true once the first zero is located (see root()).
   bool add(double x, double g, double dg);
@@ -125,7 +153,11 @@ class RootScanner {
 
  private:
   bool located(double x, bool is_double);
+  /// The cubic Hermite interpolant on [0, 1] of (fa, pa) and (fb, pb) (values, slopes times the interval) dips below
+  /// 1/10 of its larger end value inside: *tbest its minimiser, *pbest its minimum.
+  static bool hermiteDip(double fa, double fb, double pa, double pb, double* tbest, double* pbest);
   std::function<double(double)> eval_;
+  int leading_power_ = 0;
   bool have_ = false;
   double x0_ = 0.0, g0_ = 0.0, d0_ = 0.0;
   double root_ = 0.0;

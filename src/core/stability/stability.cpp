@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <sstream>
+#include <string>
 
 #include "chart_scan.h"
 #include "constant_coefficient.h"
@@ -176,7 +176,7 @@ StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratSta
   v.chart = on_chart;
   v.evaluator = !shape.helix && (on_chart || su.exact != nullptr);
   v.reduced = !cantilever && shape.straight;
-  std::ostringstream note;
+  std::string note;  // a string, not a stream: the stream's set-up cost a fifth of a helix's cantilever verdict
 
   // The tip state (cantilever): the load's moment there decides the tip condition.
   Coefficients qL = q0;
@@ -193,15 +193,16 @@ StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratSta
       return unknown(boundary, "cantilever with a tip moment |M| L/A = " + fmt("%.3g", mL) +
                                    " fixed in space (dead): not a conservative load for finite rotations, the energy "
                                    "criterion does not apply (use the semi-tangential model)");
-    note << "cantilever under a dead tip force: Jacobi test from the free tip (natural condition "
-         << (has_moment ? "dm(L) = dphi(L) x M / 2, semi-tangential tip moment" : "dm(L) = 0, no tip moment") << ")";
+    note += "cantilever under a dead tip force: Jacobi test from the free tip (natural condition ";
+    note += (has_moment ? "dm(L) = dphi(L) x M / 2, semi-tangential tip moment" : "dm(L) = 0, no tip moment");
+    note += ")";
   } else {
-    note << "both ends clamped: conjugate-point test (det d(pose)/d(base wrench), Bretl & McCarthy 2014)";
+    note += "both ends clamped: conjugate-point test (det d(pose)/d(base wrench), Bretl & McCarthy 2014)";
     if (v.reduced)
-      note << "; straight rod held with its tip at distance L: the axial force is indeterminate (det J = 0 for "
+      note += "; straight rod held with its tip at distance L: the axial force is indeterminate (det J = 0 for "
               "every s), verdict of the reduced problem (axial force held, tip free to slide along the axis)";
   }
-  note << (shape.helix ? (shape.straight ? "; straight rod, matrix-exponential propagator"
+  note += (shape.helix ? (shape.straight ? "; straight rod, matrix-exponential propagator"
                                          : "; helix, matrix-exponential propagator in the frame turning with it")
                        : on_chart ? "; on the chart's own derivative J(s) (no integration)"
                        : (su.exact ? "; integrated along the supplied exact state (rk8pd)"
@@ -222,7 +223,7 @@ StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratSta
                     : stability_detail::scanIntegratedBothClamped(su, q0, opt.horizon);
   }
   v.steps = sc.steps;
-  if (!sc.ok) return unknown(boundary, note.str() + "; failed: " + sc.message);
+  if (!sc.ok) return unknown(boundary, note + "; failed: " + sc.message);
 
   if (sc.found) {
     v.critical_length = sc.x_root;
@@ -230,13 +231,12 @@ StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratSta
     if (sc.x_root <= 1.0) {
       v.stability = Stability::UNSTABLE;
       v.conjugate_point = sc.x_root;
-      note << "; conjugate point at l*/L = " << fmt("%.9g", sc.x_root) << (cantilever ? " (from the free tip)" : "");
+      note += "; conjugate point at l*/L = " + fmt("%.9g", sc.x_root) + (cantilever ? " (from the free tip)" : "");
     } else {
       v.stability = Stability::STABLE;
-      note << "; no conjugate point in (0, L], first one of the continued solution at l*/L = "
-           << fmt("%.9g", sc.x_root);
+      note += "; no conjugate point in (0, L], first one of the continued solution at l*/L = " + fmt("%.9g", sc.x_root);
     }
-    if (sc.double_root) note << " (double: symmetric mode pair)";
+    if (sc.double_root) note += " (double: symmetric mode pair)";
     CriticalMode& mode = v.mode;
     mode.found = true;
     mode.arc_length = (cantilever ? 1.0 - sc.x_root : sc.x_root) * L;
@@ -261,14 +261,14 @@ StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratSta
                                                     opt.mode_samples, &mode.s, &mode.dr, &mode.dphi);
       }
       if (ok) scaleMode(L, &mode);
-      else note << "; the mode could not be sampled";
+      else note += "; the mode could not be sampled";
     }
   } else {
     v.stability = Stability::STABLE;
     v.margin = opt.horizon - 1.0;
-    note << "; no conjugate point within " << fmt("%g", opt.horizon) << " L (margin capped)";
+    note += "; no conjugate point within " + fmt("%g", opt.horizon) + " L (margin capped)";
   }
-  v.note = note.str();
+  v.note = std::move(note);
   return v;
 }
 
