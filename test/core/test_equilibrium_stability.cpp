@@ -242,6 +242,41 @@ TEST(EquilibriumStability, HelixPropagatorMatchesIntegration) {
   EXPECT_GT(unstable, 4);
 }
 
+TEST(EquilibriumStability, HelixVerdictsMatchIntegrationOnRandomWrenches) {
+  // Every branch of random 3-D wrenches (|F| L^2/A log-uniform in [0.01, 50], |M| L/A in [0.025, 23]), both
+  // boundaries: the matrix-exponential scan (its dip test skips the x^12 growth of the both-ends determinant at the
+  // clamp) gives the verdict and first conjugate point of the Jacobi equations integrated along the closed form.
+  const Rod rod = paperRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  std::mt19937 g(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), lg(-2.0, 1.7);
+  StabilityOptions integ;
+  integ.closed_form = false;
+  integ.tolerance = 1e-12;
+  int n = 0, roots = 0;
+  for (int i = 0; i < 120; ++i) {
+    const Vec3 F = Vec3(u(g), u(g), u(g)).normalized() * std::pow(10.0, lg(g)) * A / (L * L);
+    const Vec3 M = Vec3(u(g), u(g), u(g)).normalized() * std::pow(10.0, 0.8 * lg(g)) * A / L;
+    const Solution sol = solveWrench(rod, F, M);
+    for (const HelixBranch& b : sol.branches) {
+      if (b.status != Status::OK) continue;
+      for (StabilityBoundary bd : {StabilityBoundary::BOTH_CLAMPED, StabilityBoundary::CANTILEVER}) {
+        const StabilityVerdict e = helixStability(rod, b, StabilityOptions(), bd);
+        const StabilityVerdict x = equilibriumStability(rod, helixBaseState(b), bd, integ, helixEvaluator(b));
+        SCOPED_TRACE(e.note + " | " + x.note);
+        ASSERT_TRUE(e.closed_form);
+        EXPECT_EQ(e.stability, x.stability) << i << " beta " << b.beta;
+        EXPECT_NEAR(e.critical_length, x.critical_length, 1e-8) << i << " beta " << b.beta;
+        ++n;
+        roots += e.mode.found;
+      }
+    }
+  }
+  EXPECT_GT(n, 300);
+  EXPECT_GT(roots, n / 4);
+  std::printf("[ random helices] %d verdicts, %d with a conjugate point within the horizon\n", n, roots);
+}
+
 TEST(EquilibriumStability, NearStraightHelixBranchesUseTheClosedForm) {
   // A helix branch whose tangent is nearly parallel to the force (the nearly straight branches of a coiling load:
   // the paper's Fig. 4 start, 47.5 N with its holding torque, and steeper ones) is still tested with the matrix
