@@ -17,6 +17,8 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/helix.h"
 #include "jacobi_reference.h"
+// The multiple shooting's Newton matrix is internal to the core (not installed): its test reaches in.
+#include "../../src/core/equilibria/segmented_pose.h"
 
 using namespace helix_rod::core;
 using namespace helix_rod::core::testing;
@@ -230,4 +232,45 @@ TEST(ClampedJacobian, TipMomentJacobianIsTheCantileversNewtonMatrix) {
   EXPECT_FALSE(none.ok());
   EXPECT_EQ(none.at(0.01).norm(), 0.0);
   EXPECT_EQ(clampedJacobian(clampedRod(rod, Vec3(std::nan(""), 0, 0), Vec3::Zero()), 0.01).norm(), 0.0);
+}
+
+TEST(ClampedJacobian, MultipleShootingMatrixMatchesDifferencesHeldAndDead) {
+  // The Newton matrix of the multiple shooting (segmented_pose.cpp: each segment's chart derivative composed with
+  // its start pose, the comparison with the next segment's start, and for a dead load the last block
+  // ((n - F) L^2/A, (m(L) - M) L/A)) against central differences of its residual, at states off the solution (the
+  // inner poses moved, so that the rotation-vector terms are not at their identity), from a mild load to a
+  // tension of 300 A/L^2.
+  const Rod rod = makeRod(3.89e9, 0.25, 5e-3, 0.04);
+  const double A = rod.stiffness.A, L = rod.length;
+  const int K = 12;
+  std::mt19937 g(5);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  int checked = 0;
+  for (double tension : {3.0, 40.0, 120.0, 300.0}) {
+    for (int i = 0; i < 3; ++i) {
+      const Vec3 n = tension * A / (L * L) * Vec3(nd(g), nd(g), nd(g)).normalized();
+      const Vec3 m0 = (1.0 + 4.0 * i) * A / L * Vec3(nd(g), nd(g), nd(g)).normalized();
+      Eigen::VectorXd offset = Eigen::VectorXd::Zero(6 * K);
+      for (int j = 6; j < 6 * K; ++j) offset[j] = (j % 6 < 3 ? 0.01 : 0.03) * nd(g);
+      const Pose tip = clampedPose(clampedRod(rod, n, m0), L);
+      const Pose moved{tip.position + Vec3(0.01, -0.02, 0.015) * L,
+                       (tip.orientation * Quat(Eigen::AngleAxisd(0.2, Vec3(1, 2, 3).normalized()))).normalized()};
+      const Vec3 F = n + 0.1 * tension * A / (L * L) * Vec3(nd(g), nd(g), nd(g)).normalized();
+      const Vec3 M = 3.0 * A / L * Vec3(nd(g), nd(g), nd(g)).normalized();
+      for (bool dead : {false, true}) {
+        const clamped_internal::SegmentedJacobians J =
+            clamped_internal::segmentedJacobians(rod, n, m0, offset, dead, moved, F, M, K);
+        ASSERT_TRUE(J.ok) << tension << " " << i << " dead " << dead;
+        const double scale = std::max(1.0, J.differences.cwiseAbs().maxCoeff());
+        const double err = (J.exact - J.differences).cwiseAbs().maxCoeff() / scale;
+        const double err_end = (J.exact.bottomRows(6) - J.differences.bottomRows(6)).cwiseAbs().maxCoeff() / scale;
+        EXPECT_LT(err, 2e-7) << "tension " << tension << " case " << i << " dead " << dead;
+        EXPECT_LT(err_end, 2e-7) << "the last block, tension " << tension << " case " << i << " dead " << dead;
+        std::printf("[ segments ] |n| L^2/A %5.0f case %d %-5s: largest entry %.3g, |exact - differences| %.2e\n",
+                    tension, i, dead ? "dead" : "held", scale, err);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 24);
 }

@@ -353,6 +353,47 @@ SegmentedPoseResult segmentedContinuation(const Rod& rod, const Vec3& n, const V
 
 }  // namespace
 
+SegmentedJacobians segmentedJacobians(const Rod& rod, const Vec3& n, const Vec3& m0, const Eigen::VectorXd& offset,
+                                      bool dead, const Pose& tip, const Vec3& F, const Vec3& M, int segments,
+                                      double step) {
+  SegmentedJacobians out;
+  Problem P;
+  P.rod = rod;
+  P.K = std::max(2, segments);
+  P.seg = rod.length / P.K;
+  const ClampedRod c = clampedRod(rod, n, m0);
+  if (!c.ok) return out;
+  State s;
+  s.n = n;
+  s.m0 = m0;
+  s.r.assign(P.K, Vec3::Zero());
+  s.Q.assign(P.K, Quat::Identity());
+  for (int k = 1; k < P.K; ++k) {
+    const Pose pk = clampedPose(c, k * P.seg);
+    s.r[k] = pk.position;
+    s.Q[k] = pk.orientation.normalized();
+  }
+  if (offset.size() == 6 * P.K) s = P.apply(s, offset);
+  Target tg;
+  tg.dead = dead;
+  tg.tip = tip;
+  tg.F = F;
+  tg.M = M;
+  VecX F0;
+  std::vector<Vec3> er;
+  std::vector<Quat> eq;
+  if (!P.residual(s, tg, &F0, &er, &eq) || !P.jacobian(s, tg, er, eq, &out.exact)) return out;
+  out.differences.resize(6 * P.K, 6 * P.K);
+  for (int j = 0; j < 6 * P.K; ++j) {
+    VecX d = VecX::Zero(6 * P.K), Fp, Fm;
+    d[j] = step;
+    if (!P.residual(P.apply(s, d), tg, &Fp) || !P.residual(P.apply(s, -d), tg, &Fm)) return out;
+    out.differences.col(j) = (Fp - Fm) / (2.0 * step);
+  }
+  out.ok = true;
+  return out;
+}
+
 SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, const Pose& from,
                                               const Pose& to, int segments, int max_steps) {
   const Quat q0 = from.orientation.normalized(), q1 = to.orientation.normalized();

@@ -10,6 +10,8 @@
 // local wrench, and Newton solves for the base wrench and the K - 1 inner poses together.
 #pragma once
 
+#include <Eigen/Core>
+
 #include <string>
 
 #include "helix_rod/equilibria/clamped.h"
@@ -34,8 +36,8 @@ struct SegmentedPoseResult {
  * Continuation of the equilibrium with base wrench (@p n, @p m0), whose tip pose is @p from, along the path of
  * tip poses from @p from to @p to (position linear, orientation slerp), solved by multiple shooting with
  * @p segments equal segments of the rod. Each step: secant predictor, Newton on the 6 K unknowns (scaled base
- * wrench, inner positions r_k / L and rotation vectors), Jacobian by central differences of the segments'
- * charts. A step is refused when det of the Jacobian changes sign (a fold on the path: as the continuation of
+ * wrench, inner positions r_k / L and rotation vectors), Jacobian exact from each segment's chart derivative
+ * (central differences of a segment's chart only where it is near a degenerate form). A step is refused when det of the Jacobian changes sign (a fold on the path: as the continuation of
  * clamped_solve.cpp, the quasi-static rod snaps there) or when it moves the unknowns far.
  */
 SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, const Pose& from,
@@ -49,6 +51,18 @@ SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, con
 SegmentedPoseResult segmentedWrenchContinuation(const Rod& rod, const Vec3& m0, const Vec3& F0, const Vec3& M0,
                                                 const Vec3& F1, const Vec3& M1, int segments = 12,
                                                 int max_steps = 400);
+
+/// The Newton matrix of the multiple shooting, for tests: exact (as the solvers use it) and by central differences
+/// of the residual with @p step (scaled unknowns), at the state whose inner poses are the chart's of (@p n, @p m0)
+/// moved by @p offset (6 K scaled unknowns as the solver's increments, or empty), against a held tip @p tip or
+/// (@p dead) the dead load (@p F, @p M).
+struct SegmentedJacobians {
+  bool ok = false;
+  Eigen::MatrixXd exact, differences;
+};
+SegmentedJacobians segmentedJacobians(const Rod& rod, const Vec3& n, const Vec3& m0, const Eigen::VectorXd& offset,
+                                      bool dead, const Pose& tip, const Vec3& F, const Vec3& M, int segments = 12,
+                                      double step = 1e-6);
 
 }  // namespace clamped_internal
 }  // namespace helix_rod::core
