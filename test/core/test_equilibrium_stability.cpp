@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "helix_rod/stability/stability.h"
@@ -242,6 +243,19 @@ TEST(EquilibriumStability, HelixPropagatorMatchesIntegration) {
   EXPECT_GT(unstable, 4);
 }
 
+/// The helix verdict of @p b (matrix exponential) against the Jacobi equations integrated along its closed form
+/// (@p integ): the same verdict and first conjugate point to 1e-8 L. Returns the closed form's verdict.
+StabilityVerdict closedFormAgainstIntegrated(const Rod& rod, const HelixBranch& b, StabilityBoundary bd,
+                                            const StabilityOptions& integ, const std::string& where) {
+  const StabilityVerdict e = helixStability(rod, b, StabilityOptions(), bd);
+  const StabilityVerdict x = equilibriumStability(rod, helixBaseState(b), bd, integ, helixEvaluator(b));
+  SCOPED_TRACE(where + ", beta " + std::to_string(b.beta) + ": " + e.note + " | " + x.note);
+  EXPECT_TRUE(e.closed_form);
+  EXPECT_EQ(e.stability, x.stability);
+  EXPECT_NEAR(e.critical_length, x.critical_length, 1e-8);
+  return e;
+}
+
 TEST(EquilibriumStability, HelixVerdictsMatchIntegrationOnRandomWrenches) {
   // Every branch of random 3-D wrenches (|F| L^2/A log-uniform in [0.01, 50], |M| L/A in [0.025, 23]), both
   // boundaries: the matrix-exponential scan (its dip test skips the x^12 growth of the both-ends determinant at the
@@ -261,12 +275,8 @@ TEST(EquilibriumStability, HelixVerdictsMatchIntegrationOnRandomWrenches) {
     for (const HelixBranch& b : sol.branches) {
       if (b.status != Status::OK) continue;
       for (StabilityBoundary bd : {StabilityBoundary::BOTH_CLAMPED, StabilityBoundary::CANTILEVER}) {
-        const StabilityVerdict e = helixStability(rod, b, StabilityOptions(), bd);
-        const StabilityVerdict x = equilibriumStability(rod, helixBaseState(b), bd, integ, helixEvaluator(b));
-        SCOPED_TRACE(e.note + " | " + x.note);
-        ASSERT_TRUE(e.closed_form);
-        EXPECT_EQ(e.stability, x.stability) << i << " beta " << b.beta;
-        EXPECT_NEAR(e.critical_length, x.critical_length, 1e-8) << i << " beta " << b.beta;
+        const StabilityVerdict e =
+            closedFormAgainstIntegrated(rod, b, bd, integ, "wrench " + std::to_string(i));
         ++n;
         roots += e.mode.found;
       }
@@ -293,12 +303,7 @@ TEST(EquilibriumStability, NearStraightHelixBranchesUseTheClosedForm) {
       for (const HelixBranch& b : sol.branches) {
         if (b.status != Status::OK) continue;
         for (StabilityBoundary bd : {StabilityBoundary::BOTH_CLAMPED, StabilityBoundary::CANTILEVER}) {
-          const StabilityVerdict e = helixStability(rod, b, StabilityOptions(), bd);
-          const StabilityVerdict x = equilibriumStability(rod, helixBaseState(b), bd, integ, helixEvaluator(b));
-          SCOPED_TRACE(e.note + " | " + x.note);
-          EXPECT_TRUE(e.closed_form) << "beta " << b.beta;
-          EXPECT_EQ(e.stability, x.stability) << b.beta;
-          EXPECT_NEAR(e.critical_length, x.critical_length, 1e-8) << b.beta;
+          closedFormAgainstIntegrated(rod, b, bd, integ, "Mz " + std::to_string(Mz));
           n += std::fabs(b.sin_beta) < 0.05;
         }
       }

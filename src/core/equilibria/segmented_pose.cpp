@@ -46,6 +46,7 @@ struct State {
 };
 
 struct Problem {
+  Problem(const Rod& r, int segments) : rod(r), K(std::max(2, segments)), seg(r.length / K) {}
   Rod rod;
   int K = 0;
   double seg = 0.0;  // L / K
@@ -273,31 +274,34 @@ State extrapolate(const Problem& P, const State& prev, const State& cur, double 
   return o;
 }
 
+/// The unknowns of the base wrench (@p n, @p m0) with every segment's start pose on its chart.
+bool chartState(const Problem& P, const Vec3& n, const Vec3& m0, State* s) {
+  const ClampedRod c = clampedRod(P.rod, n, m0);
+  if (!c.ok) return false;
+  s->n = n;
+  s->m0 = m0;
+  s->r.assign(P.K, Vec3::Zero());
+  s->Q.assign(P.K, Quat::Identity());
+  for (int k = 1; k < P.K; ++k) {
+    const Pose pk = clampedPose(c, k * P.seg);
+    s->r[k] = pk.position;
+    s->Q[k] = pk.orientation.normalized();
+  }
+  return true;
+}
+
 /// The continuation of the equilibrium (@p n, @p m0) at target(0) along target(t), t in [0, 1] (segmented_pose.h).
 template <class TargetAt>
 SegmentedPoseResult segmentedContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, TargetAt target, int segments,
                                           int max_steps) {
   SegmentedPoseResult out;
-  Problem P;
-  P.rod = rod;
-  P.K = std::max(2, segments);
-  P.seg = rod.length / P.K;
+  const Problem P(rod, segments);
   out.segments = P.K;
   // The start: the inner poses from the base-wrench chart itself (accurate where the continuation stalled).
   State cur;
-  cur.n = n;
-  cur.m0 = m0;
-  cur.r.assign(P.K, Vec3::Zero());
-  cur.Q.assign(P.K, Quat::Identity());
-  const ClampedRod c = clampedRod(rod, n, m0);
-  if (!c.ok) {
+  if (!chartState(P, n, m0, &cur)) {
     out.why = "the start's chart cannot be built";
     return out;
-  }
-  for (int k = 1; k < P.K; ++k) {
-    const Pose pk = clampedPose(c, k * P.seg);
-    cur.r[k] = pk.position;
-    cur.Q[k] = pk.orientation.normalized();
   }
   int sign = 0, its = 0;
   if (!newtonAt(P, target(0.0), &cur, 1e-12, 12, &sign, &its)) {
@@ -357,22 +361,9 @@ SegmentedJacobians segmentedJacobians(const Rod& rod, const Vec3& n, const Vec3&
                                       bool dead, const Pose& tip, const Vec3& F, const Vec3& M, int segments,
                                       double step) {
   SegmentedJacobians out;
-  Problem P;
-  P.rod = rod;
-  P.K = std::max(2, segments);
-  P.seg = rod.length / P.K;
-  const ClampedRod c = clampedRod(rod, n, m0);
-  if (!c.ok) return out;
+  const Problem P(rod, segments);
   State s;
-  s.n = n;
-  s.m0 = m0;
-  s.r.assign(P.K, Vec3::Zero());
-  s.Q.assign(P.K, Quat::Identity());
-  for (int k = 1; k < P.K; ++k) {
-    const Pose pk = clampedPose(c, k * P.seg);
-    s.r[k] = pk.position;
-    s.Q[k] = pk.orientation.normalized();
-  }
+  if (!chartState(P, n, m0, &s)) return out;
   if (offset.size() == 6 * P.K) s = P.apply(s, offset);
   Target tg;
   tg.dead = dead;
