@@ -197,25 +197,27 @@ bool RootScanner::add(double x, double g, double dg) {
   if ((ga > 0.0 && g <= 0.0) || (ga < 0.0 && g >= 0.0)) return located(brentRoot(eval_, xa, x, ga, g, 1e-12), false);
   if (ga == 0.0 || !std::isfinite(da) || !std::isfinite(dg)) return false;
   // A dip towards 0 inside the interval: minimum of the cubic Hermite interpolant of sg g (sg = sign of g).
+  // Where g grows like x^p from its zero at x = 0 (the both-ends determinant) and the interval spans more than a
+  // tenfold growth of x^p, the cubic of g undershoots between samples a thousand times apart (a dip that is not
+  // there) and can miss one that is: the test then runs on the weighted g / x^p, smooth and O(1) there.
   const double sg = g > 0.0 ? 1.0 : -1.0;
-  const double h = x - xa, fa = sg * ga, fb = sg * g, pa = sg * da * h, pb = sg * dg * h;
+  const double h = x - xa, p = leading_power_;
+  const bool weighted = leading_power_ > 0 && xa > 0.0 && std::pow(x / xa, p) > 10.0;
+  auto weight = [&](double t) { return weighted ? std::pow(t, -p) : 1.0; };
+  const double wa = weight(xa), wb = weight(x);
+  const double fa = sg * ga * wa, fb = sg * g * wb;
+  const double pa = sg * (da - (weighted ? p * ga / xa : 0.0)) * h * wa;
+  const double pb = sg * (dg - (weighted ? p * g / x : 0.0)) * h * wb;
   double tbest = -1.0, pbest = 0.0;
   if (!hermiteDip(fa, fb, pa, pb, &tbest, &pbest)) return false;
-  if (leading_power_ > 0 && xa > 0.0) {
-    // Where g grows like x^p from a zero at x = 0 (the both-ends determinant), the cubic undershoots between samples
-    // a thousand times apart and shows a dip that is not there: the dip must show in g / x^p too.
-    const double p = leading_power_, wa = std::pow(xa, -p), wb = std::pow(x, -p);
-    double tw, pw;
-    if (!hermiteDip(fa * wa, fb * wb, (pa - p * fa * h / xa) * wa, (pb - p * fb * h / x) * wb, &tw, &pw)) return false;
-  }
   const double side = std::max(fa, fb);
-  const std::function<double(double)> fs = [&](double t) { return sg * eval_(t); };
+  const std::function<double(double)> fs = [&](double t) { return sg * eval_(t) * weight(t); };
   const double xc = xa + tbest * h, fc = fs(xc);
-  if (fc <= 0.0) return located(brentRoot(eval_, xa, xc, ga, sg * fc, 1e-12), false);
+  if (fc <= 0.0) return located(brentRoot(eval_, xa, xc, ga, sg * fc / weight(xc), 1e-12), false);
   if (!(fc < fa && fc < fb)) return false;
   double fm = 0.0;
   const double xm = brentMin(fs, xa, xc, x, fc, &fm);
-  if (fm < 0.0) return located(brentRoot(eval_, xa, xm, ga, sg * fm, 1e-12), false);
+  if (fm < 0.0) return located(brentRoot(eval_, xa, xm, ga, sg * fm / weight(xm), 1e-12), false);
   if (fm <= 1e-6 * side) return located(xm, true);
   return false;
 }

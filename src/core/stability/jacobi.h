@@ -141,8 +141,8 @@ double brentMin(const std::function<double(double)>& f, double a, double b, doub
 class RootScanner {
  public:
   /// @p eval evaluates g at any x in the last interval added.
-  /// @p leading_power: g grows like x^p from g(0) = 0 (both ends: 12 for the real determinant; 0: not used), so that
-  /// the dip test does not take that growth for a dip.
+  /// @p leading_power: g grows like x^p from g(0) = 0 (both ends: 12 for the real determinant; 0: not used); on an
+  /// interval over which x^p grows more than tenfold the dip test runs on g / x^p (see add).
   explicit RootScanner(std::function<double(double)> eval, int leading_power = 0)
       : eval_(std::move(eval)), leading_power_(leading_power) {}
   /// Adds the sample (x, g, g'), x increasing (g' NaN if unknown: only sign changes are then detected). Returns
