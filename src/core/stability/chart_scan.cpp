@@ -162,7 +162,7 @@ template <int NX, typename Zm, typename Fields, typename Slope>
 ScanOutcome chartScan(double h0, double horizon, const Fields& fields, const Slope& slope, Zm* Zroot) {
   ScanOutcome out;
   bool failed = false;
-  // Both ends (NX = 6): g(0) = 0 and g ~ x^12 at the clamp (RootScanner).
+  // Both ends (NX = 6): g(0) = 0 and g grows like x^12 from the clamp (RootScanner).
   RootScanner scanner(
       [&](double x) {
         Zm Z;
@@ -172,7 +172,7 @@ ScanOutcome chartScan(double h0, double horizon, const Fields& fields, const Slo
         }
         return normalisedDet<NX>(Z);
       },
-      NX == 6 ? 12 : 0);
+      NX == 6 ? kBothEndsLeadingPower : 0);
   const int n = std::max(1, static_cast<int>(std::ceil(horizon / h0 - 1e-9)));
   const double h = horizon / n;
   bool found = false;

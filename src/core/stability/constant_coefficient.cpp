@@ -254,8 +254,7 @@ struct RealProblem {
  * 3 x 3 blocks instead of a dense 12 x 12 one.
  */
 struct BothClampedProblem : RealProblem<12, 6> {
-  /// det d(r, phi)/d(n, m(0)) ~ x^12 at the clamp (dr ~ x^3, x^2 and dphi ~ x^2, x per column pair).
-  static constexpr int kLeadingPower = 12;
+  static constexpr int kLeadingPower = kBothEndsLeadingPower;
   Eigen::Matrix3d W, T, P, K, N;
   explicit BothClampedProblem(const Am& a) {
     A = a;

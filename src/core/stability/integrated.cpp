@@ -271,7 +271,7 @@ ScanOutcome scanIntegrated(const IntegrationSetup& su, const Coefficients& q0, d
         propagate(checkpointBelow(x), x, &Zx);
         return normalisedDet(Zx, nx);
       },
-      nx == 6 ? 12 : 0);
+      nx == 6 ? kBothEndsLeadingPower : 0);
   push(0.0);
   std::vector<double> work;
   {

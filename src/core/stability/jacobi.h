@@ -47,6 +47,10 @@ inline Eigen::Matrix3d hat(const Vec3& x) {
  */
 Eigen::Matrix<double, 12, 12> jacobiMatrix(const Coefficients& q, double c, const Vec3& Omega);
 
+/// The power with which the both-ends determinant det d(r, phi)/d(n, m(0)) leaves its zero at the clamp: dr ~ x^3,
+/// x^2 and dphi ~ x^2, x per pair of columns, so det ~ x^12 (RootScanner's leading_power for every both-ends scan).
+constexpr int kBothEndsLeadingPower = 12;
+
 /// The same restricted to (dphi, dm) with dn = 0 (cantilever under a dead force): 6 x 6.
 Eigen::Matrix<double, 6, 6> cantileverJacobiMatrix(const Coefficients& q, double c, const Vec3& Omega);
 
@@ -141,7 +145,7 @@ double brentMin(const std::function<double(double)>& f, double a, double b, doub
 class RootScanner {
  public:
   /// @p eval evaluates g at any x in the last interval added.
-  /// @p leading_power: g grows like x^p from g(0) = 0 (both ends: 12 for the real determinant; 0: not used); on an
+  /// @p leading_power: g grows like x^p from g(0) = 0 (both ends: kBothEndsLeadingPower; 0: not used); on an
   /// interval over which x^p grows more than tenfold the dip test runs on g / x^p (see add).
   explicit RootScanner(std::function<double(double)> eval, int leading_power = 0)
       : eval_(std::move(eval)), leading_power_(leading_power) {}
