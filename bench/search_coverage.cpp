@@ -1,10 +1,12 @@
 // The completeness of the search for every equilibrium of a clamped rod (clamped_search.h, issue 15) against an
 // independent multi-start of the shooting reference, on hard held-tip poses and dead loads of the issue's steel rod;
 // and its cost. Writes a markdown report (docs/clamped.md quotes it):
-//   search_coverage [--starts 200] [--quick] [--random 200] [--out docs/data]
+//   search_coverage [--starts 200] [--quick] [--random 200] [--everywhere 240] [--out docs/data]
 // --random N: also N random stable equilibria of each kind (base wrenches drawn in the box, kept when STABLE), their
 // own tip pose / tip load solved: is the known equilibrium in the answer? And the cost of every query (median of 3:
 // the search alone, the solve with its search, the continuation alone as the same run's baseline).
+// --everywhere N: N random held tips in the ball |r| < 0.97 L (any orientation) and 96 hard dead pulls, each settled
+// by the node's rule: is every one answered, and stable?
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -15,6 +17,7 @@
 
 #include "search_reference.h"
 
+#include "helix_rod/stability/clamped_stability.h"
 #include "helix_rod/util.h"
 
 using namespace helix_rod::core;
@@ -93,10 +96,87 @@ void randomRecall(const Rod& rod, int n, bool held, std::ostringstream* md) {
               times[times.size() / 2] * 1e3);
 }
 
+/// Every pose answered? @p n held tip poses uniform in the ball |r| < 0.97 L with a uniformly random orientation
+/// (four seeds), each solved cold with its search and settled by the node's rule; and 24 random pull directions
+/// (tip moment 5 A/L, random direction) at pulls of 100-3000 A/L^2. Counted: STABLE, answered but not STABLE,
+/// NO_EQUILIBRIUM, and how many answers are segmented charts (clamped.h: beyond ~600 A/L^2 of tension).
+void everywhere(const Rod& rod, int n, std::ostringstream* md) {
+  const double A = rod.stiffness.A, L = rod.length;
+  auto row = [&](const std::string& what, const std::vector<double>& times, int stable, int other, int none, int seg,
+                 double t_max) {
+    std::vector<double> t = times;
+    std::sort(t.begin(), t.end());
+    *md << "| " << what << " | " << t.size() << " | " << stable << " | " << other << " | " << none << " | " << seg
+        << " | " << (t.empty() ? 0.0 : t[t.size() / 2] * 1e3) << " | " << (t.empty() ? 0.0 : t[t.size() * 9 / 10] * 1e3)
+        << " | " << t_max * 1e3 << " |\n";
+    std::printf("%s: %zu, stable %d, other %d, none %d, segmented %d\n", what.c_str(), t.size(), stable, other, none,
+                seg);
+  };
+  *md << "\n| every target answered? | count | STABLE | answered, not STABLE | NO_EQUILIBRIUM | of them segmented "
+         "| median query [ms] | 90th percentile [ms] | largest [ms] |\n|---|---|---|---|---|---|---|---|---|\n";
+  {
+    std::vector<double> times;
+    int stable = 0, other = 0, none = 0, seg = 0;
+    double t_max = 0.0;
+    const int per = std::max(1, n / 4);
+    for (unsigned seed : {11u, 23u, 31u, 47u}) {
+      std::mt19937 g(seed);
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      std::normal_distribution<double> gauss(0.0, 1.0);
+      for (int i = 0; i < per; ++i) {
+        Vec3 r;
+        do r = Vec3(u(g), u(g), u(g));
+        while (r.norm() > 1.0);
+        const Quat q = Quat(gauss(g), gauss(g), gauss(g), gauss(g)).normalized();
+        const Pose tip{0.97 * L * r, q};
+        const double t0 = now();
+        ClampedSolution sol = solveClampedPose(rod, tip);
+        const SettledRod st = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+        times.push_back(now() - t0);
+        t_max = std::max(t_max, times.back());
+        if (!sol.ok()) {
+          ++none;
+          std::printf("  no equilibrium at |r| = %.3f L: %s\n", r.norm() * 0.97, sol.message.c_str());
+          continue;
+        }
+        seg += sol.selected.rod.segmented();
+        if (st.verdict.stability == Stability::STABLE) ++stable;
+        else ++other;
+      }
+    }
+    row("random held tips within 0.97 L of the base, any orientation", times, stable, other, none, seg, t_max);
+  }
+  for (double pull : {100.0, 300.0, 1000.0, 3000.0}) {
+    std::vector<double> times;
+    int stable = 0, other = 0, none = 0, seg = 0;
+    double t_max = 0.0;
+    std::mt19937 g(static_cast<unsigned>(pull));
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    for (int i = 0; i < 24; ++i) {
+      const Vec3 F = Vec3(gauss(g), gauss(g), gauss(g)).normalized() * (pull * A / (L * L));
+      const Vec3 M = Vec3(gauss(g), gauss(g), gauss(g)).normalized() * (5.0 * A / L);
+      const double t0 = now();
+      ClampedSolution sol = solveClampedWrench(rod, F, M);
+      const SettledRod st = settleClamped(rod, &sol, ClampedTarget{false, F, M, Pose()});
+      times.push_back(now() - t0);
+      t_max = std::max(t_max, times.back());
+      if (!sol.ok()) {
+        ++none;
+        continue;
+      }
+      seg += sol.selected.rod.segmented();
+      if (st.verdict.stability == Stability::STABLE) ++stable;
+      else ++other;
+    }
+    row("dead loads pulling " + std::to_string(static_cast<int>(pull)) + " A/L^2, tip moment 5 A/L, random directions",
+        times, stable, other, none, seg, t_max);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  int starts = 200, random = 0;
+  int starts = 200, random = 0, everywhere_n = 0;
   bool quick = false;
   std::string out;
   for (int i = 1; i < argc; ++i) {
@@ -104,6 +184,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--random") && i + 1 < argc) random = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--everywhere") && i + 1 < argc) everywhere_n = std::atoi(argv[++i]);
   }
   if (quick) starts = std::min(starts, 40);
   const Rod rod = steelRod();
@@ -161,6 +242,7 @@ int main(int argc, char** argv) {
     randomRecall(rod, random, true, &md);
     randomRecall(rod, random, false, &md);
   }
+  if (everywhere_n > 0) everywhere(rod, everywhere_n, &md);
   md << "\nMeasured " << loadAverage() << " (load average at the end).\n";
   std::printf("total stable: both %d, reference only %d, product only %d\n", tb_, tr, tp);
   if (!out.empty()) {

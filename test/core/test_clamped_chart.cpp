@@ -341,3 +341,42 @@ TEST(ClampedChart, ForceNearMinusZ) {
       check(dimensionless(name, rod, 4.0 * Vec3(0.3 * eps, 0.8 * eps, sz), Vec3(1.3, -2.1, 0.7)), 1e-13, 1e-13);
     }
 }
+
+TEST(ClampedChart, SegmentedChartOnTheChartsOwnPosesIsTheChart) {
+  // A segmented chart (clamped.h) whose segments start at the poses of one chart is that chart: the same pose and
+  // state at any s (segment boundaries included), the energy as the sum of its segments', the largest curvature as
+  // the largest of theirs; the chart's derivative is refused for it (its base wrench's is not the rod's).
+  std::mt19937_64 g(7);
+  const Rod rod = makeRod(3.89e9, 0.25, 5e-3, 0.04);
+  const double A = rod.stiffness.A, L = rod.length;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int i = 0; i < 8; ++i) {
+    const Vec3 nh = logUniform(g, 0.1, 30.0) * randomUnit(g);
+    const Vec3 mh = logUniform(g, 0.1, 10.0) * randomUnit(g);
+    const ClampedRod c = clampedRod(rod, nh * A / (L * L), mh * A / L);
+    ASSERT_TRUE(c.ok);
+    const int K = i % 2 ? 12 : 5;
+    std::vector<Pose> starts(K);
+    for (int k = 0; k < K; ++k) starts[k] = clampedPose(c, L * k / K);
+    const ClampedRod s = segmentedClampedRod(rod, c.base_force, c.base_moment, starts);
+    ASSERT_TRUE(s.ok) << s.message;
+    ASSERT_TRUE(s.segmented());
+    EXPECT_EQ(s.segments->size(), static_cast<std::size_t>(K));
+    double worst = 0.0;
+    for (int j = 0; j <= 60; ++j) {
+      const double at = j <= 2 * K ? L * (j / 2) / K + (j % 2 ? 1e-9 * L : 0.0) : L * u(g);
+      const Pose a = clampedPose(c, at), b = clampedPose(s, at);
+      worst = std::max({worst, (a.position - b.position).norm() / L, frameAngle(a.orientation, b.orientation)});
+      const CosseratState st = clampedState(s, at);
+      EXPECT_NEAR((st.m - (c.base_moment - st.r.cross(c.base_force))).norm() * L / A, 0.0, 1e-12);
+    }
+    EXPECT_LT(worst, 1e-12) << i;
+    EXPECT_NEAR(clampedEnergy(s), clampedEnergy(c), 1e-12 * clampedEnergy(c)) << i;
+    EXPECT_NEAR(clampedMaxCurvature(s), clampedMaxCurvature(c), 1e-9 * clampedMaxCurvature(c)) << i;
+    std::vector<CenterlineSample> smp;
+    sampleClamped(s, 9, &smp);
+    EXPECT_LT((smp.back().position - clampedPose(c, L).position).norm() / L, 1e-12);
+    EXPECT_FALSE(ClampedJacobian(s).ok());
+    EXPECT_TRUE(clampedJacobian(s, L).isZero());
+  }
+}

@@ -589,21 +589,101 @@ TEST(ClampedSearch, NearTheReachWithTheEndTurnedFarAStableEquilibriumIsFound) {
   }
 }
 
-TEST(ClampedSearch, BeyondWhatOneChartRepresentsTheAnswerSaysSoAndShowsNoNoise) {
-  // A held pose at 0.97 L turned by 2 rad: the multiple shooting reaches the target, but its equilibrium carries
-  // ~3000 A/L^2 of tension, where one base-wrench chart's tip is off by ~L (rounding times exp(L sqrt(T/A))). The
-  // answer says so (NO_EQUILIBRIUM, the reason), never a chart of noise as an equilibrium; whatever is listed is an
-  // equilibrium to 1e-5.
+/// A segmented chart (clamped.h) against the Cosserat ODE: each segment integrated (rk8pd, 1e-13) from the chart's
+/// state at its start to the next segment's start; the largest mismatch of pose (|dr|/L, |dD|) and of moment
+/// (scaled, |dm| L/A) with the chart's state there.
+struct SegmentCheck {
+  double pose = 0.0, moment = 0.0;
+};
+SegmentCheck integratedSegments(const Rod& rod, const ClampedRod& c) {
+  SegmentCheck out;
+  const double A = rod.stiffness.A, L = rod.length;
+  const std::size_t K = c.segments->size();
+  for (std::size_t k = 0; k < K; ++k) {
+    const double s0 = L * double(k) / double(K), s1 = L * double(k + 1) / double(K);
+    // (s0 nudged inside the segment: the chart's own start, not the previous segment's end.)
+    const CosseratResult r = integrateCosserat(rod.stiffness, clampedState(c, s0 + 1e-15 * L), s0, s1, 2);
+    if (!r.ok) return SegmentCheck{1e300, 1e300};
+    const CosseratState& a = r.states.back();
+    const CosseratState b = clampedState(c, std::min(L, s1 + (k + 1 < K ? 1e-15 * L : 0.0)));
+    out.pose = std::max({out.pose, (a.r - b.r).norm() / L, (a.D - b.D).norm()});
+    out.moment = std::max(out.moment, (a.m - b.m).norm() * L / A);
+  }
+  return out;
+}
+
+TEST(ClampedSearch, FarBeyondWhatOneChartRepresentsTheSegmentedChartIsTheAnswer) {
+  // A held pose at 0.97 L turned by 2 rad: its stable equilibrium carries ~3000 A/L^2 of tension, where one
+  // base-wrench chart's tip is off by ~L (its rounding times exp(L sqrt(T/A)) ~ 1e23). The answer is the segmented
+  // chart of the multiple shooting (12 charts of L/12, each amplifying by ~exp(4.6)): it meets the target, the node
+  // draws it, its verdict integrates the Jacobi equations along it. Independent check as above: the held discrete rod
+  // started from the product's shape converges to the product's force and energy as N doubles, Hessian positive.
   const Rod rod = steelRod();
-  const Pose tip{Vec3(-0.304869, -0.908113, 0.143831) * rod.length,
+  const double A = rod.stiffness.A, L = rod.length;
+  const Pose tip{Vec3(-0.304869, -0.908113, 0.143831) * L,
                  Quat(Eigen::AngleAxisd(2.040252, Vec3(-0.810690, 0.298671, 0.503564).normalized()))};
   ClampedSolution sol = solveClampedPose(rod, tip);
-  if (sol.ok()) {
-    EXPECT_LT(sol.selected.residual, 1e-5) << sol.message;
-  } else {
-    EXPECT_NE(sol.message.find("beyond what one base-wrench chart represents"), std::string::npos) << sol.message;
+  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+  ASSERT_TRUE(sol.ok()) << sol.message;
+  const ClampedEquilibrium& e = sol.selected;
+  std::printf("[ search   ] far beyond one chart: %s\n[ search   ] verdict %s margin %.3g: %s\n", sol.message.c_str(),
+              toString(s.verdict.stability), s.verdict.margin, s.note.c_str());
+  EXPECT_TRUE(e.rod.segmented());
+  EXPECT_LT(e.residual, 1e-9) << sol.message;
+  EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
+  EXPECT_FALSE(s.snapped) << s.note;
+  const double T = e.base_force.norm() * L * L / A;
+  EXPECT_GT(T, 2000.0);
+  for (const ClampedEquilibrium& o : sol.others) EXPECT_LT(o.residual, 1e-5) << o.message;
+  // Each segment integrated by the Cosserat ODE (rk8pd, 1e-13) from the product's state at its start meets the
+  // product's state at the next segment's start (the last: the target), and the shape shows no jump.
+  ASSERT_TRUE(e.rod.segments);
+  const SegmentCheck sc = integratedSegments(rod, e.rod);
+  const Eigen::Matrix3d D0 = clampBaseState(Vec3::Zero(), Vec3::Zero()).D;
+  const CosseratState end = clampedState(e.rod, L);
+  const double at_tip = std::max((end.r - tip.position).norm() / L,
+                                 (end.D - tip.orientation.normalized().toRotationMatrix() * D0).norm());
+  std::printf("[ search   ] far beyond one chart: %zu segments; integrated segment by segment they meet the product's "
+              "states to %.2e (pose), %.2e (moment, scaled); the tip meets the target to %.2e\n",
+              e.rod.segments->size(), sc.pose, sc.moment, at_tip);
+  EXPECT_LT(sc.pose, 1e-9);
+  EXPECT_LT(sc.moment, 1e-7 * T);
+  EXPECT_LT(at_tip, 1e-9);
+  // A gripper moving from it: the warm continuation (from the segments themselves) agrees with a cold solve at the
+  // next pose, and once pulled in (~170 A/L^2) the answer is one base-wrench chart again.
+  const Pose near{0.99 * tip.position, tip.orientation};
+  const ClampedSolution w = continueClampedPose(rod, e, near);
+  ASSERT_TRUE(w.ok()) << w.message;
+  EXPECT_TRUE(w.selected.rod.segmented()) << w.message;
+  EXPECT_LT(w.selected.residual, 1e-9) << w.message;
+  const ClampedSolution cold = solveClampedPose(rod, near);
+  ASSERT_TRUE(cold.ok()) << cold.message;
+  EXPECT_LT((w.selected.base_force - cold.selected.base_force).norm() * L * L / A +
+                (w.selected.base_moment - cold.selected.base_moment).norm() * L / A,
+            1e-6 * T);
+  const ClampedSolution in = continueClampedPose(rod, w.selected, Pose{0.9 * tip.position, tip.orientation});
+  ASSERT_TRUE(in.ok()) << in.message;
+  EXPECT_FALSE(in.selected.rod.segmented()) << in.message;
+  EXPECT_LT(in.selected.residual, 1e-9) << in.message;
+  EXPECT_LT(in.selected.base_force.norm() * L * L / A, 600.0);
+  // The discretisation resolves the tension's boundary layers (width ~ sqrt(A/T) ~ L/55) from N ~ 256 on: measured
+  // 7.4e-3 / 3.1e-3 / 9.4e-4 of force and 3.3e-3 / 1.1e-3 / 3.2e-4 of energy at N = 256 / 512 / 1024.
+  DiscreteCheck d[2];
+  double f[2], en[2];
+  const std::size_t Ns[2] = {256, 512};
+  for (int i = 0; i < 2; ++i) {
+    d[i] = heldDiscreteAt(rod, e.rod, tip, Ns[i]);
+    ASSERT_TRUE(d[i].ok) << Ns[i];
+    f[i] = (d[i].force - e.base_force).norm() / e.base_force.norm();
+    en[i] = std::fabs(d[i].energy - e.energy) / e.energy;
+    std::printf("[ search   ] far beyond one chart: |n| L^2/A = %.1f; discrete N = %zu: force off by %.2e, energy by "
+                "%.2e, least Hessian eigenvalue %.3g\n", T, Ns[i], f[i], en[i], d[i].min_eigenvalue);
+    EXPECT_GT(d[i].min_eigenvalue, 0.0) << Ns[i];
   }
-  for (const ClampedEquilibrium& e : sol.others) EXPECT_LT(e.residual, 1e-5) << e.message;
+  EXPECT_LT(f[1], 0.5 * f[0]);
+  EXPECT_LT(en[1], 0.5 * en[0]);
+  EXPECT_LT(f[1], 5e-3);
+  EXPECT_LT(en[1], 2e-3);
 }
 
 TEST(ClampedSearch, ADeadLoadPullingHardIsAnsweredStable) {
@@ -647,6 +727,51 @@ TEST(ClampedSearch, ADeadLoadPullingHardIsAnsweredStable) {
     EXPECT_LT(err[1], 0.4 * err[0]);  // O(1/N^2): a quarter
     EXPECT_LT(err[1], 1e-3);
   }
+}
+
+TEST(ClampedSearch, ADeadLoadPullingFarBeyondOneChartIsAnsweredBySegments) {
+  // The same cantilever pulled at 2000 A/L^2: one base-wrench chart meets the tip moment only to ~1e-3 (relative;
+  // its rounding times exp(L sqrt(T/A)) ~ 1e19), so the answer is the segmented chart. Independent checks: each
+  // segment against the Cosserat ODE, and the discrete cantilever started from the product's shape: its tip
+  // approaches the product's as N doubles, and its Hessian (N = 128) is positive definite.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  const Vec3 F = Vec3(-0.57, 0.51, -0.64).normalized() * (2000.0 * A / (L * L));
+  const Vec3 M = Vec3(0.3, -0.8, 0.5) * (5.0 * A / L);
+  ClampedSolution sol = solveClampedWrench(rod, F, M);
+  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{false, F, M, Pose()});
+  ASSERT_TRUE(sol.ok()) << sol.message;
+  const ClampedEquilibrium& e = sol.selected;
+  EXPECT_TRUE(e.rod.segmented()) << sol.message;
+  EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
+  EXPECT_FALSE(s.snapped);
+  EXPECT_LT(e.residual, 1e-9) << sol.message;
+  for (const ClampedEquilibrium& o : sol.others) EXPECT_LT(o.residual, 1e-5) << o.message;
+  const SegmentCheck sc = integratedSegments(rod, e.rod);
+  EXPECT_LT(sc.pose, 1e-9);
+  EXPECT_LT(sc.moment, 1e-7 * 2000.0);
+  const Eigen::Matrix3d D0 = clampBaseState(Vec3::Zero(), Vec3::Zero()).D;
+  double err[2];
+  const std::size_t Ns[2] = {128, 256};
+  for (int i = 0; i < 2; ++i) {
+    DiscreteRod dr(rod.stiffness, L, Ns[i]);
+    dr.setClamp(Vec3::Zero(), D0);
+    dr.setLoad(F, M);
+    std::vector<Vec3> nodes(Ns[i] + 1);
+    for (std::size_t j = 0; j <= Ns[i]; ++j) nodes[j] = clampedPose(e.rod, L * double(j) / double(Ns[i])).position;
+    dr.setFromNodes(nodes);
+    const DiscreteRodResult r = dr.solve();
+    ASSERT_TRUE(r.converged || r.rounding_floor) << r.message;
+    err[i] = (dr.tipPosition() - e.tip_pose.position).norm() / L;
+    std::printf("[ search   ] dead load 2000 A/L^2 (segmented, sections %.1e / %.1e): discrete N = %zu tip off by "
+                "%.2e L\n", sc.pose, sc.moment, Ns[i], err[i]);
+    if (i > 0) continue;
+    const DiscreteHessian H = dr.cantileverHessian();
+    ASSERT_TRUE(H.ok) << H.message;
+    EXPECT_GT(H.min_eigenvalue, 0.0);
+  }
+  EXPECT_LT(err[1], 0.5 * err[0]);
+  EXPECT_LT(err[1], 1e-3);
 }
 
 TEST(ClampedSearch, SelfContactBetweenDistantPartsMatchesADenseGeometricCheck) {

@@ -73,9 +73,21 @@ constexpr double kCoupleCut = 1e-16;
 /// helix's own base wrench comes back with k^2 ~ 1e-17 .. 1e-15 (theta constant to that relative amount).
 constexpr double kHelixK2 = 1e-12;
 
+struct ClampedSegment;
+
 /**
  * @brief The clamped rod defined by one base wrench (the BASE_WRENCH chart), ready to evaluate at any s.
  * Built by clampedRod; all fields are finite (zeros) when ok is false.
+ *
+ * **Segmented** (segments set; built by segmentedClampedRod): under a tension T the chart's sensitivity to its
+ * base wrench grows like exp(L sqrt(T/A)), so beyond ~600 A/L^2 one chart's rounding alone moves its tip by more
+ * than 1e-5 L. Such a rod is a chain of K charts, each a rod of length L/K started at its own pose (found by the
+ * multiple shooting, segments meeting to ~1e-13) with the local wrench (n, m(s_k) = m(0) - r(s_k) x n). The
+ * fields above are then the base-wrench chart's (n, m(0), the paper's constants, roots and k^2 are intrinsic and
+ * exact); clampedPose, clampedState, sampleClamped, clampedEnergy, clampedMaxCurvature and clampedSampleCount
+ * evaluate the segments; the internals (curve, u0, ...) are the single chart's and must not be used for its shape.
+ * ClampedJacobian refuses a segmented chart (its derivative would be the single chart's noise); the stability
+ * verdicts integrate the Jacobi equations along clampedState instead.
  */
 struct ClampedRod {
   bool ok = false;
@@ -100,7 +112,23 @@ struct ClampedRod {
   // Internal (COUPLE, STRAIGHT): w = m/A [1/m], c3 = (1/C - 1/A) m.x [1/m].
   Vec3 omega = Vec3::Zero();
   double c3 = 0.0;
+  /// The segments of a segmented chart (see above), in order from the base; null for one base-wrench chart.
+  std::shared_ptr<const std::vector<ClampedSegment>> segments;
+  bool segmented() const { return segments != nullptr; }
 };
+
+/// One segment of a segmented chart: its own chart (a rod of length L/K, components in its start frame) from
+/// arc length s0 on, started at `start` (base frame; orientation the material frame).
+struct ClampedSegment {
+  double s0 = 0.0;
+  Pose start;
+  ClampedRod chart;
+};
+
+/// The segmented chart of base wrench (@p base_force, @p base_moment) with segment start poses @p starts (K >= 2
+/// equal segments; starts[0] the base: position 0, identity); not ok when a segment's chart cannot be built.
+ClampedRod segmentedClampedRod(const Rod& rod, const Vec3& base_force, const Vec3& base_moment,
+                               const std::vector<Pose>& starts);
 
 /// The chart: the clamped rod of base wrench (@p base_force, @p base_moment) on @p rod (see the file comment).
 ClampedRod clampedRod(const Rod& rod, const Vec3& base_force, const Vec3& base_moment);
@@ -267,8 +295,9 @@ struct ClampedSolution {
   /// cannot resolve (ClampedOptions::multiple_shooting) and neither the segments nor its own small steps got
   /// through before its step budget ran out; not where steps below min_step fail.
   bool stalled = false;
-  /// The multiple shooting reached the target, but one base-wrench chart cannot represent its equilibrium (its tip
-  /// off by more than 1e-5: a tension beyond ~600 A/L^2); the message says so.
+  /// The multiple shooting reached the target, but neither one base-wrench chart (its tip off by more than 1e-5: a
+  /// tension beyond ~600 A/L^2) nor the segmented chart of its segments (segmentedClampedRod, what answers there)
+  /// meets it within 1e-5; the message says so. Not seen in the measured sets (docs/clamped.md §7).
   bool beyond_chart = false;
   int steps = 0;           ///< continuation steps accepted
   int rejected = 0;        ///< continuation steps rejected (halved)

@@ -149,8 +149,48 @@ ClampedRod clampedRod(const Rod& rod, const Vec3& n, const Vec3& m0) {
   return ellipticRod(rod, c, n, m0);
 }
 
+ClampedRod segmentedClampedRod(const Rod& rod, const Vec3& n, const Vec3& m0, const std::vector<Pose>& starts) {
+  ClampedRod c = clampedRod(rod, n, m0);
+  if (!c.ok) return c;
+  const int K = static_cast<int>(starts.size());
+  if (K < 2) return failRod(rod, "a segmented chart needs at least 2 segments");
+  Rod sub = rod;
+  sub.length = rod.length / K;
+  auto segs = std::make_shared<std::vector<ClampedSegment>>(static_cast<std::size_t>(K));
+  for (int k = 0; k < K; ++k) {
+    ClampedSegment& g = (*segs)[static_cast<std::size_t>(k)];
+    g.s0 = k * sub.length;
+    g.start.position = k == 0 ? Vec3::Zero() : starts[static_cast<std::size_t>(k)].position;
+    g.start.orientation = k == 0 ? Quat::Identity() : starts[static_cast<std::size_t>(k)].orientation.normalized();
+    const Eigen::Matrix3d R = g.start.orientation.toRotationMatrix();
+    const Vec3 mk = m0 - g.start.position.cross(n);  // m(s) = m(0) - r(s) x n
+    g.chart = clampedRod(sub, R.transpose() * n, R.transpose() * mk);
+    if (!g.chart.ok) return failRod(rod, "segment " + std::to_string(k) + " of a segmented chart: " + g.chart.message);
+  }
+  c.segments = segs;
+  return c;
+}
+
+namespace {
+
+/// The segment of a segmented chart that holds arc length @p s (the first below 0, the last beyond L).
+const ClampedSegment& segmentAt(const ClampedRod& c, double s) {
+  const std::vector<ClampedSegment>& g = *c.segments;
+  const double h = c.rod.length / static_cast<double>(g.size());
+  const double k = std::floor(s / h);
+  const std::size_t i = k <= 0.0 ? 0 : std::min(g.size() - 1, static_cast<std::size_t>(k));
+  return g[i];
+}
+
+}  // namespace
+
 Pose clampedPose(const ClampedRod& c, double s) {
   if (!c.ok || !std::isfinite(s)) return Pose{};
+  if (c.segments) {
+    const ClampedSegment& g = segmentAt(c, s);
+    const Pose P = clampedPose(g.chart, s - g.s0);
+    return Pose{g.start.position + g.start.orientation * P.position, (g.start.orientation * P.orientation).normalized()};
+  }
   if (c.form != ClampedForm::ELLIPTIC) return couplePose(c, s);
   const EllipticPhasePoint q = evaluatePhase(c.curve, c.u0 + c.curve.lambda * s);
   if (!q.ok) return Pose{};
@@ -187,6 +227,11 @@ void sampleClamped(const ClampedRod& c, std::size_t n, std::vector<CenterlineSam
 
 double clampedEnergy(const ClampedRod& c) {
   if (!c.ok) return 0.0;
+  if (c.segments) {
+    double E = 0.0;
+    for (const ClampedSegment& g : *c.segments) E += clampedEnergy(g.chart);
+    return E;
+  }
   const double A = c.rod.stiffness.A, C = c.rod.stiffness.C, L = c.rod.length;
   const Vec3& m0 = c.base_moment;
   if (c.form != ClampedForm::ELLIPTIC) {
@@ -207,6 +252,11 @@ double clampedEnergy(const ClampedRod& c) {
 
 double clampedMaxCurvature(const ClampedRod& c) {
   if (!c.ok) return 0.0;
+  if (c.segments) {
+    double k = 0.0;
+    for (const ClampedSegment& g : *c.segments) k = std::max(k, clampedMaxCurvature(g.chart));
+    return k;
+  }
   const double A = c.rod.stiffness.A;
   if (c.form != ClampedForm::ELLIPTIC) {
     const Vec3& m0 = c.base_moment;

@@ -305,6 +305,9 @@ ClampedJacobian::ClampedJacobian(const ClampedRod& c, bool allow_displaced) {
   impl->rod = c;
   if (!c.ok) {
     impl->message = "the chart is not valid: " + c.message;
+  } else if (c.segmented()) {
+    impl->message = "a segmented chart (a tension beyond what one base-wrench chart resolves): its base wrench's "
+                    "derivative is not the rod's";
   } else {
     detail::V3<detail::Dual<6>> nd, md;
     detail::seed<6>(c.base_force, c.base_moment, &nd, &md);
@@ -372,7 +375,7 @@ Eigen::Matrix<double, 6, 6> ClampedJacobian::at(double s, Pose* pose, bool* ok) 
 Eigen::Matrix<double, 6, 6> clampedJacobian(const ClampedRod& c, double s) { return ClampedJacobian(c).at(s); }
 
 Eigen::Matrix3d clampedTipMomentJacobian(const ClampedRod& c) {
-  if (!c.ok) return Eigen::Matrix3d::Zero();
+  if (!c.ok || c.segmented()) return Eigen::Matrix3d::Zero();
   Eigen::Matrix<double, 6, 6> J;
   // The dual derivative in m(0) alone; near a degenerate form the full ClampedJacobian (displaced).
   if (!detail::chartDerivative(c.rod, c.base_force, c.base_moment, false, c.rod.length, nullptr, &J)) {

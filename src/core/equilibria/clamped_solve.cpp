@@ -721,15 +721,35 @@ void polishOnChart(const PathProblem<N>& P, const VecN<N>& x0, Residual residual
   }
 }
 
-/// The equilibrium exists (the segments meet), but an answer is one base-wrench chart, and this one's tension
-/// amplifies its rounding past a usable shape (its verdict, energy and samples would be the chart's noise): the
-/// reason, in the message.
+/// Where one base-wrench chart cannot represent the multiple shooting's equilibrium @p seg (its tension amplifies
+/// the chart's rounding past kSegmentedResidual): the segmented chart of the segments themselves, kept in *c, *res
+/// when it meets the target (@p residual) within kSegmentedResidual (the segments meet to ~1e-13).
+template <class Residual>
+bool segmentedChart(const Rod& rod, const clamped_internal::SegmentedPoseResult& seg, ClampedRod* c, double* res,
+                    Residual residual) {
+  const ClampedRod s = segmentedClampedRod(rod, seg.base_force, seg.base_moment, seg.starts);
+  if (!s.ok) return false;
+  *res = residual(s);
+  if (!(*res <= kSegmentedResidual)) return false;
+  *c = s;
+  return true;
+}
+
+std::string segmentedNote(int segments) {
+  return "; so the answer is the segmented chart (" + std::to_string(segments) + " charts of L/" +
+         std::to_string(segments) + " each, started at the segments' poses): its shape, energy and verdict come from "
+         "the segments";
+}
+
+/// The segments meet, but neither the base-wrench chart (its tension amplifies its rounding past a usable shape)
+/// nor the segmented chart meets the target within kSegmentedResidual: the reason, in the message.
 void sayBeyondChart(int segments, const std::string& reached, double tension, const std::string& off,
                     ClampedSolution* sol) {
   sol->beyond_chart = true;
   sol->message += "; multiple shooting (" + std::to_string(segments) + " segments) reaches the " + reached +
                   ", where the tension |n| L^2/A = " + num(tension, 4) + " is beyond what one base-wrench chart "
-                  "represents: its " + off + " (limit " + num(kSegmentedResidual, 2) + ")";
+                  "represents, and the segments' charts do not meet it either: its " + off + " (limit " +
+                  num(kSegmentedResidual, 2) + ")";
 }
 
 /// The rest of a path that stalled under a tension (@p path) by the single chart's continuation in its small steps,
@@ -761,10 +781,11 @@ void adoptReached(const ClampedEquilibrium& e, ClampedSolution* sol) {
 /// The rest of a load path that stalled at @p end (at the load @p Ft, @p Mt, path fraction @p l0) to (@p F, @p M) by
 /// multiple shooting, as segmentedRest for a held tip.
 bool segmentedWrenchRest(const Rod& rod, const Point<3>& end, const Vec3& Ft, const Vec3& Mt, const Vec3& F,
-                         const Vec3& M, double l0, const std::string& how, ClampedSolution* sol) {
+                         const Vec3& M, double l0, const std::string& how, ClampedSolution* sol,
+                         const std::vector<Pose>* starts = nullptr) {
   const double A = rod.stiffness.A, L = rod.length;
   const clamped_internal::SegmentedPoseResult seg =
-      clamped_internal::segmentedWrenchContinuation(rod, end.x * (A / L), Ft, Mt, F, M, kSegments);
+      clamped_internal::segmentedWrenchContinuation(rod, end.x * (A / L), Ft, Mt, F, M, kSegments, 400, starts);
   sol->evaluations += seg.evaluations;
   if (!seg.ok) {
     sol->message += "; multiple shooting (" + std::to_string(seg.segments) +
@@ -785,19 +806,23 @@ bool segmentedWrenchRest(const Rod& rod, const Point<3>& end, const Vec3& Ft, co
     polishOnChart<3>(W, x0, [&](const ClampedRod& ch) { return wrenchResidual(ch, F, M); }, &c, &res);
     sol->evaluations += W.evals;
   }
-  if (!(res <= kSegmentedResidual)) {
-    sayBeyondChart(seg.segments, "load", F.norm() * L * L / A, "tip moment is off by " + num(res, 2) + " (relative)",
-                   sol);
+  const double one_chart = res;
+  const bool segmented = !(res <= kSegmentedResidual);
+  if (segmented &&
+      !segmentedChart(rod, seg, &c, &res, [&](const ClampedRod& ch) { return wrenchResidual(ch, F, M); })) {
+    sayBeyondChart(seg.segments, "load", F.norm() * L * L / A,
+                   "tip moment is off by " + num(one_chart, 2) + " (relative), and its segmented chart's by " +
+                       num(res, 2), sol);
     return false;
   }
   ClampedEquilibrium e = clampedEquilibrium(c);
   e.residual = res;
   e.iterations = end.iterations;
-  e.message = how + " to lambda = " + num(l0, 4) + ", where the tension (|n| L^2/A = " +
-              num(Ft.norm() * L * L / A, 4) + ") made the base-wrench chart too ill-conditioned to go on, then by "
-              "multiple shooting (" + std::to_string(seg.segments) + " segments, " + std::to_string(seg.steps) +
+  e.message = how + (starts ? std::string(" (a segmented chart)") : " to lambda = " + num(l0, 4) +
+              ", where the tension (|n| L^2/A = " + num(Ft.norm() * L * L / A, 4) +
+              ") made the base-wrench chart too ill-conditioned to go on") + ", by multiple shooting (" + std::to_string(seg.segments) + " segments, " + std::to_string(seg.steps) +
               " steps): the segments meet to " + num(seg.residual, 2) + ", the base-wrench chart alone meets the tip "
-              "load to " + num(res, 2);
+              "load to " + num(one_chart, 2) + (segmented ? segmentedNote(seg.segments) : std::string());
   adoptReached(e, sol);
   return true;
 }
@@ -967,10 +992,10 @@ std::string checkPoseInput(const Rod& rod, const Pose& tip) {
 /// success sol's selected equilibrium is the one reached (its chart is the base wrench's, whose own tip pose is off
 /// by the chart's rounding amplified by exp(L sqrt(T/A)): residual says how far), else the reason is added.
 bool segmentedRest(const Rod& rod, const Point<6>& end, const Pose& at, const Pose& tip, const std::string& how,
-                   ClampedSolution* sol) {
+                   ClampedSolution* sol, const std::vector<Pose>* starts = nullptr) {
   const double A = rod.stiffness.A, L = rod.length;
   const clamped_internal::SegmentedPoseResult seg = clamped_internal::segmentedPoseContinuation(
-      rod, end.x.head<3>() * (A / (L * L)), end.x.tail<3>() * (A / L), at, tip, kSegments);
+      rod, end.x.head<3>() * (A / (L * L)), end.x.tail<3>() * (A / L), at, tip, kSegments, 400, starts);
   sol->evaluations += seg.evaluations;
   const double f0 = sol->stopped_at;
   if (!seg.ok) {
@@ -992,20 +1017,22 @@ bool segmentedRest(const Rod& rod, const Point<6>& end, const Pose& at, const Po
     polishOnChart<6>(F, x0, [&](const ClampedRod& ch) { return poseResidual(ch, tip); }, &c, &res);
     sol->evaluations += F.evals;
   }
-  if (!(res <= kSegmentedResidual)) {
-    sayBeyondChart(seg.segments, "target", seg.base_force.norm() * L * L / A, "tip is off by " + num(res, 2) + " L",
-                   sol);
+  const double one_chart = res;
+  const bool segmented = !(res <= kSegmentedResidual);
+  if (segmented && !segmentedChart(rod, seg, &c, &res, [&](const ClampedRod& ch) { return poseResidual(ch, tip); })) {
+    sayBeyondChart(seg.segments, "target", seg.base_force.norm() * L * L / A,
+                   "tip is off by " + num(one_chart, 2) + " L, and its segmented chart's by " + num(res, 2) + " L", sol);
     return false;
   }
   ClampedEquilibrium e = clampedEquilibrium(c);
   e.residual = res;
   e.iterations = end.iterations;
-  e.message = how + " to path fraction " + num(f0, 4) + ", where the tension (|n| L^2/A = " +
-              num(end.x.head<3>().norm(), 4) + ") made the base-wrench chart too ill-conditioned to go on, then by "
-              "multiple shooting (" + std::to_string(seg.segments) + " segments, " + std::to_string(seg.steps) +
+  e.message = how + (starts ? std::string(" (a segmented chart)") : " to path fraction " + num(f0, 4) +
+              ", where the tension (|n| L^2/A = " + num(end.x.head<3>().norm(), 4) +
+              ") made the base-wrench chart too ill-conditioned to go on") + ", by multiple shooting (" + std::to_string(seg.segments) + " segments, " + std::to_string(seg.steps) +
               " steps; |n| L^2/A = " + num(seg.base_force.norm() * L * L / A, 4) + " at the target): the segments "
-              "meet to " + num(seg.residual, 2) + ", the base-wrench chart alone reaches the tip to " +
-              num(e.residual, 2);
+              "meet to " + num(seg.residual, 2) + ", the base-wrench chart alone reaches the tip to " + num(one_chart, 2) +
+              (segmented ? segmentedNote(seg.segments) : std::string());
   adoptReached(e, sol);
   return true;
 }
@@ -1139,6 +1166,78 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   return sol;
 }
 
+/// The segments' start poses of a segmented chart.
+std::vector<Pose> segmentStarts(const ClampedRod& c) {
+  std::vector<Pose> starts;
+  if (c.segments)
+    for (const ClampedSegment& g : *c.segments) starts.push_back(g.start);
+  return starts;
+}
+
+/// Where the multiple shooting from a segmented equilibrium did not reach the target: NO_EQUILIBRIUM, the previous
+/// equilibrium as the last one (a stall, not a fold: the segments' continuation does not tell them apart).
+void segmentedStopped(const ClampedEquilibrium& previous, ClampedSolution* sol) {
+  sol->status = Status::NO_EQUILIBRIUM;
+  sol->selected = ClampedEquilibrium();
+  sol->selected.status = Status::NO_EQUILIBRIUM;
+  sol->selected.message = sol->message;
+  sol->last = previous;
+  sol->stopped_at = 0.0;
+  sol->stalled = true;
+}
+
+/// A held tip continued from a segmented equilibrium (clamped.h): its base wrench alone gives the single chart's
+/// noise, so the continuation is the multiple shooting started from its own segments.
+ClampedSolution continueSegmentedPose(const Rod& rod, const ClampedEquilibrium& previous, const Pose& tip,
+                                      const ClampedOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double L = rod.length, A = rod.stiffness.A;
+  ClampedSolution sol;
+  sol.message = "continued from the previous equilibrium (a segmented chart)";
+  Point<6> end;
+  end.x << previous.base_force * (L * L / A), previous.base_moment * (L / A);
+  sol.stopped_at = 0.0;
+  const std::vector<Pose> starts = segmentStarts(previous.rod);
+  if (!segmentedRest(rod, end, previous.tip_pose, tip, "continued from the previous equilibrium", &sol, &starts))
+    segmentedStopped(previous, &sol);
+  PoseProblem P;
+  P.rod = rod;
+  P.r0 = P.r1 = tip.position;
+  P.q0 = P.q1 = tip.orientation.normalized();
+  P.symmetric = axisymmetricTarget(Pose{P.r1, P.q1});
+  P.exact = opt.exact_jacobian;
+  P.central = opt.central_differences;
+  if (opt.find_others) searchPose(P, tip, opt, &sol);
+  sol.evaluations += P.evals;
+  sol.solve_time = secondsSince(t0);
+  return sol;
+}
+
+/// A dead load continued from a segmented equilibrium, as continueSegmentedPose.
+ClampedSolution continueSegmentedWrench(const Rod& rod, const ClampedEquilibrium& previous, const Vec3& F,
+                                        const Vec3& M, const ClampedOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double L = rod.length, A = rod.stiffness.A;
+  ClampedSolution sol;
+  sol.message = "continued from the previous equilibrium (a segmented chart)";
+  Point<3> end;
+  end.x = previous.base_moment * (L / A);
+  const std::vector<Pose> starts = segmentStarts(previous.rod);
+  if (!segmentedWrenchRest(rod, end, previous.base_force, previous.tip_moment, F, M, 0.0,
+                           "continued from the previous equilibrium", &sol, &starts))
+    segmentedStopped(previous, &sol);
+  WrenchProblem P;
+  P.rod = rod;
+  P.F0 = P.F1 = F;
+  P.M0 = P.M1 = M;
+  P.exact = opt.exact_jacobian;
+  P.central = opt.central_differences;
+  if (opt.find_others) searchWrench(P, F, M, opt, &sol);
+  sol.evaluations += P.evals;
+  sol.solve_time = secondsSince(t0);
+  return sol;
+}
+
 }  // namespace
 
 namespace {
@@ -1210,6 +1309,7 @@ ClampedSolution continueClampedWrench(const Rod& rod, const ClampedEquilibrium& 
     ClampedSolution sol;
     if (leaveCircle(rod, previous, searchClampedWrench(rod, F, M, opt.search), false, opt, &sol)) return sol;
   }
+  if (previous.rod.segmented() && opt.multiple_shooting) return continueSegmentedWrench(rod, previous, F, M, opt);
   const double A = rod.stiffness.A, L = rod.length;
   Point<3> start;
   start.x = previous.base_moment * (L / A);
@@ -1284,6 +1384,7 @@ ClampedSolution continueClampedPose(const Rod& rod, const ClampedEquilibrium& pr
     ClampedSolution sol;
     if (leaveCircle(rod, previous, searchClampedPose(rod, tip, opt.search), true, opt, &sol)) return sol;
   }
+  if (previous.rod.segmented() && opt.multiple_shooting) return continueSegmentedPose(rod, previous, tip, opt);
   Point<6> start;
   start.x << previous.base_force * (L * L / A), previous.base_moment * (L / A);
   PoseProblem P;

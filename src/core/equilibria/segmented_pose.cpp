@@ -293,13 +293,24 @@ bool chartState(const Problem& P, const Vec3& n, const Vec3& m0, State* s) {
 /// The continuation of the equilibrium (@p n, @p m0) at target(0) along target(t), t in [0, 1] (segmented_pose.h).
 template <class TargetAt>
 SegmentedPoseResult segmentedContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, TargetAt target, int segments,
-                                          int max_steps) {
+                                          int max_steps, const std::vector<Pose>* starts) {
   SegmentedPoseResult out;
-  const Problem P(rod, segments);
+  const bool given = starts && starts->size() >= 2;
+  const Problem P(rod, given ? static_cast<int>(starts->size()) : segments);
   out.segments = P.K;
-  // The start: the inner poses from the base-wrench chart itself (accurate where the continuation stalled).
+  // The start: the given inner poses (a segmented chart's), else the base-wrench chart's own (accurate where the
+  // continuation stalled).
   State cur;
-  if (!chartState(P, n, m0, &cur)) {
+  if (given) {
+    cur.n = n;
+    cur.m0 = m0;
+    cur.r.assign(P.K, Vec3::Zero());
+    cur.Q.assign(P.K, Quat::Identity());
+    for (int k = 1; k < P.K; ++k) {
+      cur.r[k] = (*starts)[static_cast<std::size_t>(k)].position;
+      cur.Q[k] = (*starts)[static_cast<std::size_t>(k)].orientation.normalized();
+    }
+  } else if (!chartState(P, n, m0, &cur)) {
     out.why = "the start's chart cannot be built";
     return out;
   }
@@ -349,6 +360,8 @@ SegmentedPoseResult segmentedContinuation(const Rod& rod, const Vec3& n, const V
   out.ok = t >= 1.0;
   out.base_force = cur.n;
   out.base_moment = cur.m0;
+  out.starts.resize(static_cast<std::size_t>(P.K));
+  for (int k = 0; k < P.K; ++k) out.starts[static_cast<std::size_t>(k)] = Pose{cur.r[k], cur.Q[k]};
   VecX F;
   if (P.residual(cur, target(t), &F)) out.residual = F.lpNorm<Eigen::Infinity>();
   out.evaluations = P.evals;
@@ -386,18 +399,20 @@ SegmentedJacobians segmentedJacobians(const Rod& rod, const Vec3& n, const Vec3&
 }
 
 SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, const Pose& from,
-                                              const Pose& to, int segments, int max_steps) {
+                                              const Pose& to, int segments, int max_steps,
+                                              const std::vector<Pose>* starts) {
   const Quat q0 = from.orientation.normalized(), q1 = to.orientation.normalized();
   auto target = [&](double t) {
     Target tg;
     tg.tip = Pose{(1.0 - t) * from.position + t * to.position, q0.slerp(t, q1)};
     return tg;
   };
-  return segmentedContinuation(rod, n, m0, target, segments, max_steps);
+  return segmentedContinuation(rod, n, m0, target, segments, max_steps, starts);
 }
 
 SegmentedPoseResult segmentedWrenchContinuation(const Rod& rod, const Vec3& m0, const Vec3& F0, const Vec3& M0,
-                                                const Vec3& F1, const Vec3& M1, int segments, int max_steps) {
+                                                const Vec3& F1, const Vec3& M1, int segments, int max_steps,
+                                                const std::vector<Pose>* starts) {
   auto target = [&](double t) {
     Target tg;
     tg.dead = true;
@@ -405,7 +420,7 @@ SegmentedPoseResult segmentedWrenchContinuation(const Rod& rod, const Vec3& m0, 
     tg.M = (1.0 - t) * M0 + t * M1;
     return tg;
   };
-  return segmentedContinuation(rod, F0, m0, target, segments, max_steps);
+  return segmentedContinuation(rod, F0, m0, target, segments, max_steps, starts);
 }
 
 }  // namespace clamped_internal

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <vector>
 
 #include "helix_rod/equilibria/clamped.h"
 
@@ -30,6 +31,9 @@ struct SegmentedPoseResult {
   int steps = 0, rejected = 0;
   long evaluations = 0;     ///< segment charts evaluated
   std::string why;          ///< why it stopped short (empty when ok)
+  /// Every segment's start pose at the fraction reached (starts[0] the base): with the base wrench, the
+  /// segmented chart (segmentedClampedRod) of the equilibrium there.
+  std::vector<Pose> starts;
 };
 
 /**
@@ -41,7 +45,8 @@ struct SegmentedPoseResult {
  * clamped_solve.cpp, the quasi-static rod snaps there) or when it moves the unknowns far.
  */
 SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, const Vec3& m0, const Pose& from,
-                                              const Pose& to, int segments = 12, int max_steps = 400);
+                                              const Pose& to, int segments = 12, int max_steps = 400,
+                                              const std::vector<Pose>* starts = nullptr);
 
 /**
  * CLAMPED_WRENCH likewise: the equilibrium with base moment @p m0 under the dead load (@p F0, @p M0) continued
@@ -50,12 +55,14 @@ SegmentedPoseResult segmentedPoseContinuation(const Rod& rod, const Vec3& n, con
  */
 SegmentedPoseResult segmentedWrenchContinuation(const Rod& rod, const Vec3& m0, const Vec3& F0, const Vec3& M0,
                                                 const Vec3& F1, const Vec3& M1, int segments = 12,
-                                                int max_steps = 400);
+                                                int max_steps = 400, const std::vector<Pose>* starts = nullptr);
 
 /// The Newton matrix of the multiple shooting, for tests: exact (as the solvers use it) and by central differences
 /// of the residual with @p step (scaled unknowns), at the state whose inner poses are the chart's of (@p n, @p m0)
 /// moved by @p offset (6 K scaled unknowns as the solver's increments, or empty), against a held tip @p tip or
 /// (@p dead) the dead load (@p F, @p M).
+/// (@p starts, optional in both continuations: the inner poses to start from, e.g. a segmented chart's, with K =
+/// starts.size(); else the base-wrench chart's own at @p segments equal segments.)
 struct SegmentedJacobians {
   bool ok = false;
   Eigen::MatrixXd exact, differences;
