@@ -564,8 +564,9 @@ TEST(ClampedSearch, NearTheReachWithTheEndTurnedFarAStableEquilibriumIsFound) {
     const ClampedEquilibrium& e = sol.selected;
     const double T = e.base_force.norm() * L * L / A;
     EXPECT_GT(T, 200.0) << "no longer a stiff case";
-    // The base-wrench chart's own tip: within its rounding, amplified by ~exp(L sqrt(T/A)).
-    EXPECT_LT(e.residual, 1e-5) << sol.message;
+    // At the target: one base-wrench chart where its rounding, amplified by ~exp(L sqrt(T/A)), allows 1e-9, else
+    // the segmented chart (all three here: 5e-9 .. 2e-6 L for one chart).
+    EXPECT_LT(e.residual, 1e-9) << sol.message;
     // The discretisation reaches its O(1/N^2) only once it resolves the tension's boundary layers (width
     // ~ sqrt(A/T) ~ L/20): at N = 64, 256 (and 512, measured: 2.4e-4 / 9.5e-5 / 1.5e-3 of force, 9.5e-5 / 5.3e-5 /
     // 4.7e-4 of energy) its distance to the product's equilibrium falls by 12-32 times from 64 to 256 segments.
@@ -577,9 +578,10 @@ TEST(ClampedSearch, NearTheReachWithTheEndTurnedFarAStableEquilibriumIsFound) {
       ASSERT_TRUE(d[i].ok) << Ns[i];
       f[i] = (d[i].force - e.base_force).norm() / e.base_force.norm();
       en[i] = std::fabs(d[i].energy - e.energy) / e.energy;
-      std::printf("[ search   ] near the reach |r| = %.3f L: |n| L^2/A = %.1f, chart tip %.1e L; discrete N = %zu: "
+      std::printf("[ search   ] near the reach |r| = %.3f L: |n| L^2/A = %.1f, tip %.1e L%s; discrete N = %zu: "
                   "force off by %.2e, energy by %.2e, least Hessian eigenvalue %.3g\n",
-                  k.r.norm(), T, e.residual, Ns[i], f[i], en[i], d[i].min_eigenvalue);
+                  k.r.norm(), T, e.residual, e.rod.segmented() ? " (segmented)" : "", Ns[i], f[i], en[i],
+                  d[i].min_eigenvalue);
       EXPECT_GT(d[i].min_eigenvalue, 0.0) << Ns[i];
     }
     EXPECT_LT(f[1], 0.25 * f[0]);  // converging to the product's force and energy (O(1/N^2): a sixteenth)

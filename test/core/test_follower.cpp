@@ -282,3 +282,47 @@ TEST(Follower, RefusedReconfigurationChangesNothing) {
   EXPECT_NE(bad.error.find("youngs_modulus"), std::string::npos) << bad.error;
   EXPECT_DOUBLE_EQ(f.rodParameters().youngs_modulus, core::RodParameters().youngs_modulus);
 }
+
+TEST(Follower, AGripperCarriedIntoAHighTensionKeepsItsBranchThroughTheSegmentedChart) {
+  // The steel rod held at both ends, its gripper carried from 0.85 to 0.97 L with the end turned by 2 rad
+  // and back: the tension grows to ~3000 A/L^2, where the answer is a segmented chart (clamped.h), and falls again.
+  // Every pose is answered on the followed branch, STABLE, without a snap; what is drawn ends at the gripper; the
+  // way back ends on one chart again, at the equilibrium the way in had there.
+  core::RodParameters p;
+  p.youngs_modulus = 200e9;
+  p.poisson_ratio = 0.3;
+  p.diameter = 2e-3;
+  p.length = 0.5;
+  RodFollower f(p, options(true, true));
+  const double L = p.length, A = f.rod().stiffness.A;
+  const Vec3 r = Vec3(-0.304869, -0.908113, 0.143831) * L;
+  const Quat q(Eigen::AngleAxisd(2.040252, Vec3(-0.810690, 0.298671, 0.503564).normalized()));
+  std::vector<double> path;
+  for (int k = 0; k <= 12; ++k) path.push_back(0.85 + 0.15 * k / 12.0);
+  for (int k = 11; k >= 0; --k) path.push_back(0.85 + 0.15 * k / 12.0);
+  Eigen::Matrix<double, 6, 1> first = Eigen::Matrix<double, 6, 1>::Zero();
+  double largest = 0.0;
+  int segmented = 0;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const Pose tip{path[i] * r, q};
+    const FollowOutcome o = f.follow(Load::tipPose(tip));
+    ASSERT_TRUE(o.ok) << i << ": " << o.error;
+    ASSERT_TRUE(o.clamped);
+    EXPECT_EQ(o.report.stability, Stability::STABLE) << i << ": " << o.report.stability_note;
+    EXPECT_FALSE(o.report.snapped) << i;
+    EXPECT_LT(o.report.residual, 1e-9) << i;
+    EXPECT_LT((o.drawable()->tipPose().position - tip.position).norm(), 1e-9 * L) << i;
+    const double T = o.clamped->base_force.norm() * L * L / A;
+    largest = std::max(largest, T);
+    segmented += o.clamped->rod.segmented();
+    Eigen::Matrix<double, 6, 1> x;
+    x << o.clamped->base_force * (L * L / A), o.clamped->base_moment * (L / A);
+    if (i == 0) first = x;
+    if (i + 1 == path.size()) {
+      EXPECT_FALSE(o.clamped->rod.segmented());
+      EXPECT_LT((x - first).norm(), 1e-6 * (1.0 + first.norm()));
+    }
+  }
+  EXPECT_GT(largest, 2000.0);
+  EXPECT_GT(segmented, 2);
+}

@@ -80,8 +80,8 @@ struct ClampedSegment;
  * Built by clampedRod; all fields are finite (zeros) when ok is false.
  *
  * **Segmented** (segments set; built by segmentedClampedRod): under a tension T the chart's sensitivity to its
- * base wrench grows like exp(L sqrt(T/A)), so beyond ~600 A/L^2 one chart's rounding alone moves its tip by more
- * than 1e-5 L. Such a rod is a chain of K charts, each a rod of length L/K started at its own pose (found by the
+ * base wrench grows like exp(L sqrt(T/A)), so beyond ~300 A/L^2 one chart's rounding alone moves its tip by more
+ * than 1e-9 L (2 L at 3000). Such a rod is a chain of K charts, each a rod of length L/K started at its own pose (found by the
  * multiple shooting, segments meeting to ~1e-13) with the local wrench (n, m(s_k) = m(0) - r(s_k) x n). The
  * fields above are then the base-wrench chart's (n, m(0), the paper's constants, roots and k^2 are intrinsic and
  * exact); clampedPose, clampedState, sampleClamped, clampedEnergy, clampedMaxCurvature and clampedSampleCount
@@ -295,9 +295,9 @@ struct ClampedSolution {
   /// cannot resolve (ClampedOptions::multiple_shooting) and neither the segments nor its own small steps got
   /// through before its step budget ran out; not where steps below min_step fail.
   bool stalled = false;
-  /// The multiple shooting reached the target, but neither one base-wrench chart (its tip off by more than 1e-5: a
-  /// tension beyond ~600 A/L^2) nor the segmented chart of its segments (segmentedClampedRod, what answers there)
-  /// meets it within 1e-5; the message says so. Not seen in the measured sets (docs/clamped.md §7).
+  /// The multiple shooting reached the target, but neither one base-wrench chart (its tip off by more than 1e-9: a
+  /// tension beyond ~300 A/L^2) nor the segmented chart of its segments (segmentedClampedRod, what answers there)
+  /// meets it within 1e-9; the message says so. Not seen in the measured sets (docs/clamped.md §7).
   bool beyond_chart = false;
   int steps = 0;           ///< continuation steps accepted
   int rejected = 0;        ///< continuation steps rejected (halved)

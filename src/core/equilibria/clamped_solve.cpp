@@ -698,9 +698,10 @@ constexpr double kSegmentedTension = 50.0;
 /// Above this scaled tension a continuation whose steps fall below 1e-3 of the path stops there and hands over to
 /// the multiple shooting (PathProblem::stall_tension).
 constexpr double kStallTension = 100.0;
-/// The largest tip error (scaled pose residual) of the base-wrench chart of a multiple-shooting answer: about
-/// |n| L^2/A <= 600 (the chart's rounding grows like exp(L sqrt(T/A)): 2e-6 at 577, 2 at 2983).
-constexpr double kSegmentedResidual = 1e-5;
+/// The largest tip error (scaled pose residual, or relative tip moment) of a multiple-shooting answer. One
+/// base-wrench chart meets it up to about |n| L^2/A ~ 400 (the chart's rounding grows like exp(L sqrt(T/A)): 5e-9 at
+/// 316, 8e-8 at 378, 2e-6 at 577, 2 at 2983); beyond, the segmented chart does (to ~1e-13).
+constexpr double kSegmentedResidual = 1e-9;
 /// Segments of that multiple shooting: sqrt(T) L / K <= 3 up to T = 1300 A/L^2.
 constexpr int kSegments = 12;
 
