@@ -2,6 +2,7 @@
 #include "helix_rod/stability/stability.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -46,6 +47,14 @@ std::string fmt(const char* f, double v) {
   char b[64];
   std::snprintf(b, sizeof b, f, v);
   return b;
+}
+
+/// @p v as printf's "%.9g" (std::to_chars' general format is specified so), without printf's cost: the verdict's
+/// note carries l* on every verdict, and snprintf was 5 % of a helix's cantilever verdict.
+std::string g9(double v) {
+  char b[32];
+  const std::to_chars_result r = std::to_chars(b, b + sizeof b, v, std::chars_format::general, 9);
+  return r.ec == std::errc() ? std::string(b, r.ptr) : fmt("%.9g", v);
 }
 
 /// What kind of equilibrium the base state is, in scaled variables.
@@ -231,10 +240,10 @@ StabilityVerdict stability_detail::stabilityOf(const Rod& rod, const CosseratSta
     if (sc.x_root <= 1.0) {
       v.stability = Stability::UNSTABLE;
       v.conjugate_point = sc.x_root;
-      note += "; conjugate point at l*/L = " + fmt("%.9g", sc.x_root) + (cantilever ? " (from the free tip)" : "");
+      note += "; conjugate point at l*/L = " + g9(sc.x_root) + (cantilever ? " (from the free tip)" : "");
     } else {
       v.stability = Stability::STABLE;
-      note += "; no conjugate point in (0, L], first one of the continued solution at l*/L = " + fmt("%.9g", sc.x_root);
+      note += "; no conjugate point in (0, L], first one of the continued solution at l*/L = " + g9(sc.x_root);
     }
     if (sc.double_root) note += " (double: symmetric mode pair)";
     CriticalMode& mode = v.mode;
