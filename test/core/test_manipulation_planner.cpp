@@ -207,5 +207,31 @@ TEST(ManipulationPlanner, FailuresSayWhy) {
   EXPECT_TRUE(tried);
 }
 
+TEST(ManipulationPlanner, ASegmentedStartIsRefusedWithTheReason) {
+  // The steel rod held at 0.97 L with the end turned by 2 rad: ~3000 A/L^2 of tension, a segmented chart
+  // (clamped.h). The planner's points are single charts; from this start, or to this goal, it refuses, saying why.
+  core::RodParameters p;
+  p.youngs_modulus = 200e9;
+  p.poisson_ratio = 0.3;
+  p.diameter = 2e-3;
+  p.length = 0.5;
+  const Rod rod = Rod::fromParameters(p);
+  const double L = p.length;
+  const Pose tip{Vec3(-0.304869, -0.908113, 0.143831) * L,
+                 Quat(Eigen::AngleAxisd(2.040252, Vec3(-0.810690, 0.298671, 0.503564).normalized()))};
+  ClampedOptions o;
+  o.find_others = false;
+  const ClampedSolution sol = solveClampedPose(rod, tip, o);
+  ASSERT_TRUE(sol.ok()) << sol.message;
+  ASSERT_TRUE(sol.selected.rod.segmented());
+  const PlanResult r = planTipPath(p, HeldStart::held(sol.selected), Pose{0.8 * tip.position, tip.orientation});
+  EXPECT_EQ(r.failure, PlanFailure::START_INVALID);
+  EXPECT_NE(r.reason.find("segmented chart"), std::string::npos) << r.reason;
+  // And as a goal: its only equilibrium is segmented (the search's box is far below its tension).
+  const PlanResult g = planTipPath(p, HeldStart::straightRod(), tip);
+  EXPECT_EQ(g.failure, PlanFailure::NO_GOAL) << g.reason;
+  EXPECT_NE(g.reason.find("segmented charts"), std::string::npos) << g.reason;
+}
+
 }  // namespace
 }  // namespace helix_rod::core

@@ -254,6 +254,14 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
     return fail(f, why);
   };
 
+  // A segmented equilibrium (a tension one base-wrench chart cannot represent, clamped.h) is no chart point: its
+  // base wrench's chart is the single chart's rounding amplified past a shape.
+  if (!start.straight && start.equilibrium.rod.segmented())
+    return finish(PlanFailure::START_INVALID,
+                  "the start is a segmented chart (tension |n| L^2/A = " +
+                      num(start.equilibrium.base_force.norm() * rod.length * rod.length / rod.stiffness.A, 4) +
+                      ", beyond what one base-wrench chart represents); the planner's points are single charts: "
+                      "bring the gripper towards the base first");
   const ChartPoint x0 = start.straight ? ChartPoint::Zero() : chartPoint(rod, start.equilibrium);
   const ChartCheck start_check = checker.check(x0);
   if (!start_check.valid)
@@ -261,14 +269,24 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
                                                   start_check.describe(opt.limits));
 
   // 1. The goal set.
+  int segmented_goals = 0;
   for (const ClampedEquilibrium& e : heldEquilibriaAt(rod, goal_pose)) {
+    if (e.rod.segmented()) {  // not a chart point (as a segmented start)
+      ++segmented_goals;
+      continue;
+    }
     GoalCandidate g;
     g.check = checker.check(chartPoint(rod, e));
     g.check.equilibrium = e;  // the solved one (its message, residual)
     g.distance = (g.check.x - x0).norm();
     out.goals.push_back(std::move(g));
   }
-  if (out.goals.empty()) return finish(PlanFailure::NO_GOAL, "the search found no equilibrium at the goal pose");
+  if (out.goals.empty())
+    return finish(PlanFailure::NO_GOAL,
+                  segmented_goals > 0
+                      ? "the goal's equilibria are segmented charts (a tension beyond what one base-wrench chart "
+                        "represents); the planner's points are single charts"
+                      : "the search found no equilibrium at the goal pose");
   std::vector<int> valid_goals;
   for (std::size_t i = 0; i < out.goals.size(); ++i)
     if (out.goals[i].check.valid) valid_goals.push_back(static_cast<int>(i));
