@@ -296,6 +296,11 @@ SnapResult snapOnce(const Rod& rod, const ClampedEquilibrium& start, StabilityBo
     res.message = std::string("the start is not an equilibrium (status ") + toString(start.status) + ")";
     return res;
   }
+  if (start.rod.segmented()) {  // its perturbed charts would be the single chart's rounding (clamped.h)
+    res.message = "the start is a segmented chart (a tension beyond what one base-wrench chart represents): no snap "
+                  "along its critical mode";
+    return res;
+  }
   if (!mode.found) {
     res.message = "no critical mode (no conjugate point within the horizon): nothing to perturb along";
     return res;
