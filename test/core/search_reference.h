@@ -23,13 +23,21 @@ namespace helix_rod::core {
 namespace search_reference {
 
 /// The steel rod: E = 200 GPa, nu = 0.3, d = 2 mm, L = 0.5 m.
-inline Rod steelRod() {
+inline RodParameters steelParameters() {
   RodParameters p;
   p.youngs_modulus = 200e9;
   p.poisson_ratio = 0.3;
   p.diameter = 2e-3;
   p.length = 0.5;
-  return Rod::fromParameters(p);
+  return p;
+}
+inline Rod steelRod() { return Rod::fromParameters(steelParameters()); }
+
+/// A held pose of the steel rod at 0.97 L with the end turned by 2 rad, whose stable equilibrium carries ~3000 A/L^2
+/// of tension: one base-wrench chart's tip is off by ~L there, the answer is a segmented chart (clamped.h).
+inline Pose farBeyondOneChartTip(double L) {
+  return Pose{Vec3(-0.304869, -0.908113, 0.143831) * L,
+              Quat(Eigen::AngleAxisd(2.040252, Vec3(-0.810690, 0.298671, 0.503564).normalized()))};
 }
 
 /// One target: a held tip pose (held) or a dead tip load.

@@ -622,8 +622,7 @@ TEST(ClampedSearch, FarBeyondWhatOneChartRepresentsTheSegmentedChartIsTheAnswer)
   // started from the product's shape converges to the product's force and energy as N doubles, Hessian positive.
   const Rod rod = steelRod();
   const double A = rod.stiffness.A, L = rod.length;
-  const Pose tip{Vec3(-0.304869, -0.908113, 0.143831) * L,
-                 Quat(Eigen::AngleAxisd(2.040252, Vec3(-0.810690, 0.298671, 0.503564).normalized()))};
+  const Pose tip = search_reference::farBeyondOneChartTip(L);
   ClampedSolution sol = solveClampedPose(rod, tip);
   const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
   ASSERT_TRUE(sol.ok()) << sol.message;

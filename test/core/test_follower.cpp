@@ -12,6 +12,7 @@
 #include "helix_rod/follow/rod_follower.h"
 #include "helix_rod/geometry/frames.h"
 #include "helix_rod/stability/clamped_stability.h"
+#include "search_reference.h"
 
 using namespace helix_rod::core;
 namespace core = helix_rod::core;  // core::RodParameters, as the node writes it
@@ -288,15 +289,12 @@ TEST(Follower, AGripperCarriedIntoAHighTensionKeepsItsBranchThroughTheSegmentedC
   // and back: the tension grows to ~3000 A/L^2, where the answer is a segmented chart (clamped.h), and falls again.
   // Every pose is answered on the followed branch, STABLE, without a snap; what is drawn ends at the gripper; the
   // way back ends on one chart again, at the equilibrium the way in had there.
-  core::RodParameters p;
-  p.youngs_modulus = 200e9;
-  p.poisson_ratio = 0.3;
-  p.diameter = 2e-3;
-  p.length = 0.5;
+  const core::RodParameters p = search_reference::steelParameters();
   RodFollower f(p, options(true, true));
   const double L = p.length, A = f.rod().stiffness.A;
-  const Vec3 r = Vec3(-0.304869, -0.908113, 0.143831) * L;
-  const Quat q(Eigen::AngleAxisd(2.040252, Vec3(-0.810690, 0.298671, 0.503564).normalized()));
+  const Pose far = search_reference::farBeyondOneChartTip(L);
+  const Vec3 r = far.position;
+  const Quat q = far.orientation;
   std::vector<double> path;
   for (int k = 0; k <= 12; ++k) path.push_back(0.85 + 0.15 * k / 12.0);
   for (int k = 11; k >= 0; --k) path.push_back(0.85 + 0.15 * k / 12.0);

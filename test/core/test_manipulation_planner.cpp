@@ -10,6 +10,7 @@
 #include "helix_rod/manipulation/goal_set.h"
 #include "helix_rod/manipulation/planner.h"
 #include "manipulation_testing.h"
+#include "search_reference.h"
 
 namespace helix_rod::core {
 namespace {
@@ -210,15 +211,9 @@ TEST(ManipulationPlanner, FailuresSayWhy) {
 TEST(ManipulationPlanner, ASegmentedStartIsRefusedWithTheReason) {
   // The steel rod held at 0.97 L with the end turned by 2 rad: ~3000 A/L^2 of tension, a segmented chart
   // (clamped.h). The planner's points are single charts; from this start, or to this goal, it refuses, saying why.
-  core::RodParameters p;
-  p.youngs_modulus = 200e9;
-  p.poisson_ratio = 0.3;
-  p.diameter = 2e-3;
-  p.length = 0.5;
+  const core::RodParameters p = search_reference::steelParameters();
   const Rod rod = Rod::fromParameters(p);
-  const double L = p.length;
-  const Pose tip{Vec3(-0.304869, -0.908113, 0.143831) * L,
-                 Quat(Eigen::AngleAxisd(2.040252, Vec3(-0.810690, 0.298671, 0.503564).normalized()))};
+  const Pose tip = search_reference::farBeyondOneChartTip(p.length);
   ClampedOptions o;
   o.find_others = false;
   const ClampedSolution sol = solveClampedPose(rod, tip, o);
