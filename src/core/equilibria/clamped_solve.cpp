@@ -990,8 +990,9 @@ std::string checkPoseInput(const Rod& rod, const Pose& tip) {
 }
 
 /// The rest of a pose path that stalled at @p end (its nominal target @p at) to @p tip by multiple shooting; on
-/// success sol's selected equilibrium is the one reached (its chart is the base wrench's, whose own tip pose is off
-/// by the chart's rounding amplified by exp(L sqrt(T/A)): residual says how far), else the reason is added.
+/// success sol's selected equilibrium is the one reached (the base wrench's chart where it meets the tip within
+/// kSegmentedResidual, else the segmented chart of the segments: residual says how far), else the reason is added.
+/// From a segmented equilibrium (@p starts, its segments' poses) the multiple shooting starts from them.
 bool segmentedRest(const Rod& rod, const Point<6>& end, const Pose& at, const Pose& tip, const std::string& how,
                    ClampedSolution* sol, const std::vector<Pose>* starts = nullptr) {
   const double A = rod.stiffness.A, L = rod.length;
