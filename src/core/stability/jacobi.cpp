@@ -147,24 +147,13 @@ double brentMin(const std::function<double(double)>& f, double a, double b, doub
   return x;
 }
 
-namespace {
-
-/// The cubic Hermite interpolant on [0, 1] of values @p fa, @p fb and slopes (times the interval) @p pa, @p pb at @p t:
-/// p(t) = fa h00 + pa h10 + fb h01 + pb h11; *slope = p'(t) (optional).
-double hermite(double fa, double fb, double pa, double pb, double t, double* slope = nullptr) {
-  const double t2 = t * t, t3 = t2 * t;
-  if (slope)
-    *slope = fa * (6.0 * t2 - 6.0 * t) + pa * (3.0 * t2 - 4.0 * t + 1.0) + fb * (6.0 * t - 6.0 * t2) +
-             pb * (3.0 * t2 - 2.0 * t);
-  return fa * (2.0 * t3 - 3.0 * t2 + 1.0) + pa * (t3 - 2.0 * t2 + t) + fb * (3.0 * t2 - 2.0 * t3) + pb * (t3 - t2);
-}
-
-}  // namespace
-
 bool RootScanner::hermiteDip(double fa, double fb, double pa, double pb, double* tbest, double* pbest) {
-  // p'(t) = c2 t^2 + c1 t + c0.
+  // p(t) = fa h00 + pa h10 + fb h01 + pb h11, t in [0, 1]; p'(t) = c2 t^2 + c1 t + c0.
   const double c0 = pa, c1 = -6.0 * fa - 4.0 * pa + 6.0 * fb - 2.0 * pb, c2 = 6.0 * fa + 3.0 * pa - 6.0 * fb + 3.0 * pb;
-  auto p = [&](double t) { return hermite(fa, fb, pa, pb, t); };
+  auto p = [&](double t) {
+    const double t2 = t * t, t3 = t2 * t;
+    return fa * (2.0 * t3 - 3.0 * t2 + 1.0) + pa * (t3 - 2.0 * t2 + t) + fb * (-2.0 * t3 + 3.0 * t2) + pb * (t3 - t2);
+  };
   *tbest = -1.0;
   *pbest = std::min(fa, fb);
   auto consider = [&](double t) {
@@ -186,58 +175,6 @@ bool RootScanner::hermiteDip(double fa, double fb, double pa, double pb, double*
   return *tbest >= 0.0 && *pbest < 0.1 * std::max(fa, fb);
 }
 
-double RootScanner::simpleRoot(double xa, double xb, double ga, double gb, double da, double db) const {
-  constexpr double kTol = 1e-12;
-  if (ga == 0.0) return xa;
-  if (gb == 0.0) return xb;
-  const double h = xb - xa;
-  double a = xa, b = xb, fa = ga, fb = gb;
-  // Where the slopes are known, the root of the cubic Hermite interpolant (error O(h^4)) and one secant step from it
-  // (through its own value and the interpolant's slope there) bracket the root tightly: Brent then needs one or two
-  // evaluations where it needed eight from the interval's ends (its cost on a helix's cantilever verdict: a third).
-  if (std::isfinite(da) && std::isfinite(db) && h > 0.0) {
-    const double pa = da * h, pb = db * h;
-    auto cubic = [&](double t, double* slope) { return hermite(ga, gb, pa, pb, t, slope); };
-    // Its root on (0, 1): Newton safeguarded by bisection (the cubic changes sign there).
-    double lo = 0.0, hi = 1.0, t = ga / (ga - gb), slope = 0.0;
-    for (int it = 0; it < 40; ++it) {
-      const double v = cubic(t, &slope);
-      if ((v > 0.0) == (ga > 0.0)) lo = t;
-      else hi = t;
-      double tn = slope != 0.0 ? t - v / slope : 0.5 * (lo + hi);
-      if (!(tn > lo && tn < hi)) tn = 0.5 * (lo + hi);
-      const bool done = std::fabs(tn - t) <= 1e-15;
-      t = tn;
-      if (done || hi - lo <= 1e-15) break;
-    }
-    auto shrink = [&](double x, double fx) {
-      if (!(x > a && x < b)) return;
-      if ((fx > 0.0) == (fa > 0.0)) {
-        a = x;
-        fa = fx;
-      } else {
-        b = x;
-        fb = fx;
-      }
-    };
-    const double x1 = xa + t * h, g1 = eval_(x1);
-    if (g1 == 0.0) return x1;
-    shrink(x1, g1);
-    cubic(t, &slope);
-    if (slope != 0.0) {
-      // One secant-like step past the root, by 1.5 times the step, so that the probe lands on its far side.
-      const double x2 = x1 - 1.5 * g1 * h / slope;
-      if (x2 > a && x2 < b && std::fabs(x2 - x1) > kTol) {
-        const double g2 = eval_(x2);
-        if (g2 == 0.0) return x2;
-        shrink(x2, g2);
-      }
-    }
-    if (b - a <= kTol) return std::fabs(fa) < std::fabs(fb) ? a : b;
-  }
-  return brentRoot(eval_, a, b, fa, fb, kTol);
-}
-
 bool RootScanner::located(double x, bool is_double) {
   root_ = x;
   double_root_ = is_double;
@@ -257,7 +194,7 @@ bool RootScanner::add(double x, double g, double dg) {
   g0_ = g;
   d0_ = dg;
   // A simple zero: g changes sign over the interval.
-  if ((ga > 0.0 && g <= 0.0) || (ga < 0.0 && g >= 0.0)) return located(simpleRoot(xa, x, ga, g, da, dg), false);
+  if ((ga > 0.0 && g <= 0.0) || (ga < 0.0 && g >= 0.0)) return located(brentRoot(eval_, xa, x, ga, g, 1e-12), false);
   if (ga == 0.0 || !std::isfinite(da) || !std::isfinite(dg)) return false;
   // A dip towards 0 inside the interval: minimum of the cubic Hermite interpolant of sg g (sg = sign of g).
   // Where g grows like x^p from its zero at x = 0 (the both-ends determinant) and the interval spans more than a

@@ -157,8 +157,6 @@ class RootScanner {
 
  private:
   bool located(double x, bool is_double);
-  /// The zero of g in [xa, xb] (g(xa), g(xb) of opposite signs, slopes @p da, @p db or NaN), to 1e-12.
-  double simpleRoot(double xa, double xb, double ga, double gb, double da, double db) const;
   /// The cubic Hermite interpolant on [0, 1] of (fa, pa) and (fb, pb) (values, slopes times the interval) dips below
   /// 1/10 of its larger end value inside: *tbest its minimiser, *pbest its minimum.
   static bool hermiteDip(double fa, double fb, double pa, double pb, double* tbest, double* pbest);
