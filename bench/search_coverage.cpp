@@ -2,9 +2,12 @@
 // independent multi-start of the shooting reference, on hard held-tip poses and dead loads of the steel rod;
 // and its cost. Writes a markdown report (docs/clamped.md quotes it):
 //   search_coverage [--starts 200] [--quick] [--random 200] [--everywhere 240] [--out docs/data]
+//                   [--recall-only] [--neighbours 512] [--max-starts 160]
 // --random N: also N random stable equilibria of each kind (base wrenches drawn in the box, kept when STABLE), their
 // own tip pose / tip load solved: is the known equilibrium in the answer? And the cost of every query (median of 3:
 // the search alone, the solve with its search, the continuation alone as the same run's baseline).
+// --recall-only: only the --random rows (no reference, no cost table), with the search's budget set by --neighbours
+// (atlas samples looked at) and --max-starts (Newton runs, held tip): recall against budget.
 // --everywhere N: N random held tips in the ball |r| < 0.97 L (any orientation) and 96 hard dead pulls, each settled
 // by the node's rule: is every one answered, and stable?
 #include <algorithm>
@@ -52,7 +55,7 @@ double median(int reps, F f) {
 /// Recall on random stable equilibria: base wrenches drawn in the box (held: n up to 60 per component or a tension
 /// up to 200 with a twist up to 25, m up to 12; cantilever: n up to 40, m up to 8, or the same tension), kept when
 /// the verdict along the chart is STABLE; their own target solved with the search: is the known one in the answer?
-void randomRecall(const Rod& rod, int n, bool held, std::ostringstream* md) {
+void randomRecall(const Rod& rod, int n, bool held, const ClampedOptions& opt, std::ostringstream* md) {
   const double A = rod.stiffness.A, L = rod.length;
   std::mt19937 g(held ? 11u : 12u);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -74,7 +77,8 @@ void randomRecall(const Rod& rod, int n, bool held, std::ostringstream* md) {
     if (clampedStability(rod, e, clampedBoundary(held)).stability != Stability::STABLE) continue;
     ++tried;
     const double t0 = now();
-    const ClampedSolution sol = held ? solveClampedPose(rod, e.tip_pose) : solveClampedWrench(rod, e.base_force, e.tip_moment);
+    const ClampedSolution sol =
+        held ? solveClampedPose(rod, e.tip_pose, opt) : solveClampedWrench(rod, e.base_force, e.tip_moment, opt);
     times.push_back(now() - t0);
     t_total += times.back();
     bool found = false;
@@ -89,7 +93,10 @@ void randomRecall(const Rod& rod, int n, bool held, std::ostringstream* md) {
     hit += found;
   }
   std::sort(times.begin(), times.end());
-  *md << "| random stable " << (held ? "held-tip" : "dead-load") << " equilibria | " << tried << " | " << hit << " ("
+  *md << "| random stable " << (held ? "held-tip" : "dead-load") << " equilibria (search: "
+      << (held ? opt.search.neighbours : std::max(1, opt.search.neighbours / 8))
+      << " samples, " << (held ? opt.search.max_starts : opt.search.max_starts_wrench) << " starts) | " << tried
+      << " | " << hit << " ("
       << 100.0 * hit / std::max(1, tried) << " %) | " << times[times.size() / 2] * 1e3 << " | "
       << times[times.size() * 9 / 10] * 1e3 << " |\n";
   std::printf("random stable %s: %d of %d found (median %.2f ms)\n", held ? "held" : "dead", hit, tried,
@@ -177,7 +184,8 @@ void everywhere(const Rod& rod, int n, std::ostringstream* md) {
 
 int main(int argc, char** argv) {
   int starts = 200, random = 0, everywhere_n = 0;
-  bool quick = false;
+  bool quick = false, recall_only = false;
+  ClampedOptions recall_opt;
   std::string out;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--starts") && i + 1 < argc) starts = std::atoi(argv[++i]);
@@ -185,6 +193,9 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--random") && i + 1 < argc) random = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--everywhere") && i + 1 < argc) everywhere_n = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--recall-only")) recall_only = true;
+    else if (!std::strcmp(argv[i], "--neighbours") && i + 1 < argc) recall_opt.search.neighbours = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--max-starts") && i + 1 < argc) recall_opt.search.max_starts = std::atoi(argv[++i]);
   }
   if (quick) starts = std::min(starts, 40);
   const Rod rod = steelRod();
@@ -196,57 +207,61 @@ int main(int argc, char** argv) {
      << " chart evaluations; " << info.lattice_nodes << " lattice nodes, " << info.held_nodes << " held-stable, "
      << info.dead_nodes << " cantilever-stable), " << info.held_samples << " pose samples, " << info.dead_samples
      << " load samples, " << info.bytes / 1e6 << " MB.\n\n";
-  md << "Reference: " << starts << " random starts per target (reference/multistart.h), polished to 1e-13.\n\n";
-  md << "| target | reference distinct | stable: both | reference only | product only | product [ms] | reference [s] |\n";
-  md << "|---|---|---|---|---|---|---|\n";
   int tb_ = 0, tr = 0, tp = 0;
-  std::vector<Target> targets = hardPoses();
-  for (const Target& t : hardLoads()) targets.push_back(t);
-  for (const Target& t : targets) {
-    const Coverage c = compare(rod, t, starts, !quick);
-    tb_ += c.stable_both;
-    tr += c.stable_reference_only;
-    tp += c.stable_product_only;
-    md << "| " << (t.held ? "pose " : "load ") << t.name << " | " << c.reference << " | " << c.stable_both << " | "
-       << c.stable_reference_only << " | " << c.stable_product_only << " | " << c.product_seconds * 1e3 << " | "
-       << c.reference_seconds << " |\n";
-    std::printf("%-70s ref %3d  stable both %2d ref-only %2d product-only %2d  (%.2f ms)\n", t.name.c_str(), c.reference,
-                c.stable_both, c.stable_reference_only, c.stable_product_only, c.product_seconds * 1e3);
-    for (const Found& f : c.all)
-      if (f.stability == Stability::STABLE && !f.in_product)
-        std::printf("    missed: x = (%.3f %.3f %.3f | %.3f %.3f %.3f) margin %.4f hessian %.3g\n", f.x[0], f.x[1], f.x[2],
-                    f.x[3], f.x[4], f.x[5], f.margin, f.hessian);
-    std::fflush(stdout);
-  }
-  md << "| **total** | | **" << tb_ << "** | **" << tr << "** | **" << tp << "** | | |\n";
-  // Cost per query, medians of 3 (the atlas is built): the search alone, the solve with its search (find_others, the
-  // service's call), the continuation alone (find_others false: the node's warm path, here cold) as the baseline.
-  md << "\nCost per query (median of 3; load average " << loadAverage() << " on 2 shared cores):\n\n";
-  md << "| target | search alone [ms] | solve with search [ms] | continuation alone [ms] | search / continuation |\n";
-  md << "|---|---|---|---|---|\n";
-  ClampedOptions none;
-  none.find_others = false;
-  for (const Target& t : targets) {
-    const double A = rod.stiffness.A, L = rod.length;
-    const Vec3 F = t.force * (A / (L * L)), M = t.torque * (A / L);
-    const Pose tip{t.tip.position * L, t.tip.orientation};
-    const double ts = median(3, [&] { t.held ? searchClampedPose(rod, tip) : searchClampedWrench(rod, F, M); });
-    const double tf = median(3, [&] { t.held ? solveClampedPose(rod, tip) : solveClampedWrench(rod, F, M); });
-    const double tc =
-        median(3, [&] { t.held ? solveClampedPose(rod, tip, none) : solveClampedWrench(rod, F, M, none); });
-    md << "| " << (t.held ? "pose " : "load ") << t.name << " | " << ts * 1e3 << " | " << tf * 1e3 << " | "
-       << tc * 1e3 << " | " << ts / tc << " |\n";
+  if (!recall_only) {
+    md << "Reference: " << starts << " random starts per target (reference/multistart.h), polished to 1e-13.\n\n";
+    md << "| target | reference distinct | stable: both | reference only | product only | product [ms] | reference [s] |\n";
+    md << "|---|---|---|---|---|---|---|\n";
+    std::vector<Target> targets = hardPoses();
+    for (const Target& t : hardLoads()) targets.push_back(t);
+    for (const Target& t : targets) {
+      const Coverage c = compare(rod, t, starts, !quick);
+      tb_ += c.stable_both;
+      tr += c.stable_reference_only;
+      tp += c.stable_product_only;
+      md << "| " << (t.held ? "pose " : "load ") << t.name << " | " << c.reference << " | " << c.stable_both << " | "
+         << c.stable_reference_only << " | " << c.stable_product_only << " | " << c.product_seconds * 1e3 << " | "
+         << c.reference_seconds << " |\n";
+      std::printf("%-70s ref %3d  stable both %2d ref-only %2d product-only %2d  (%.2f ms)\n", t.name.c_str(), c.reference,
+                  c.stable_both, c.stable_reference_only, c.stable_product_only, c.product_seconds * 1e3);
+      for (const Found& f : c.all)
+        if (f.stability == Stability::STABLE && !f.in_product)
+          std::printf("    missed: x = (%.3f %.3f %.3f | %.3f %.3f %.3f) margin %.4f hessian %.3g\n", f.x[0], f.x[1], f.x[2],
+                      f.x[3], f.x[4], f.x[5], f.margin, f.hessian);
+      std::fflush(stdout);
+    }
+    md << "| **total** | | **" << tb_ << "** | **" << tr << "** | **" << tp << "** | | |\n";
+    // Cost per query, medians of 3 (the atlas is built): the search alone, the solve with its search (find_others, the
+    // service's call), the continuation alone (find_others false: the node's warm path, here cold) as the baseline.
+    md << "\nCost per query (median of 3; load average " << loadAverage() << " on 2 shared cores):\n\n";
+    md << "| target | search alone [ms] | solve with search [ms] | continuation alone [ms] | search / continuation |\n";
+    md << "|---|---|---|---|---|\n";
+    ClampedOptions none;
+    none.find_others = false;
+    for (const Target& t : targets) {
+      const double A = rod.stiffness.A, L = rod.length;
+      const Vec3 F = t.force * (A / (L * L)), M = t.torque * (A / L);
+      const Pose tip{t.tip.position * L, t.tip.orientation};
+      const double ts = median(3, [&] { t.held ? searchClampedPose(rod, tip) : searchClampedWrench(rod, F, M); });
+      const double tf = median(3, [&] { t.held ? solveClampedPose(rod, tip) : solveClampedWrench(rod, F, M); });
+      const double tc =
+          median(3, [&] { t.held ? solveClampedPose(rod, tip, none) : solveClampedWrench(rod, F, M, none); });
+      md << "| " << (t.held ? "pose " : "load ") << t.name << " | " << ts * 1e3 << " | " << tf * 1e3 << " | "
+         << tc * 1e3 << " | " << ts / tc << " |\n";
+    }
   }
   if (random > 0) {
     md << "\n| known stable equilibria | count | found | median query [ms] | 90th percentile [ms] |\n|---|---|---|---|---|\n";
-    randomRecall(rod, random, true, &md);
-    randomRecall(rod, random, false, &md);
+    randomRecall(rod, random, true, recall_opt, &md);
+    randomRecall(rod, random, false, recall_opt, &md);
   }
   if (everywhere_n > 0) everywhere(rod, everywhere_n, &md);
   md << "\nMeasured " << loadAverage() << " (load average at the end).\n";
   std::printf("total stable: both %d, reference only %d, product only %d\n", tb_, tr, tp);
   if (!out.empty()) {
-    std::ofstream f(out + "/search_coverage.md");
+    // --recall-only appends its rows (one run per budget) to search_recall.md.
+    std::ofstream f(out + (recall_only ? "/search_recall.md" : "/search_coverage.md"),
+                    recall_only ? std::ios::app : std::ios::trunc);
     f << md.str();
   }
   return 0;
