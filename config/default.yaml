@@ -11,6 +11,7 @@ tube_sides: 16           # sides of the tube mesh
 tf_timeout: 0.05         # [s] wait for the transform of a wrench's frame
 tf_rate: 10.0            # [Hz] periodic re-broadcast of rod_tip and rod_axis
 branch_jump: 0.5         # [rad] largest beta change of one continuation sub-step (beyond it: fold, branch lost)
+search_budget: 1.0       # clamped search budget, a multiple of the default (1: 99.2 % recall, 0.5: 97.7 % at half the cost), [0.25, 16]
 follow_branch: true      # continuation from the previous branch
 tube_color: [1.0, 0.45, 0.0, 1.0]
 adaptive_sampling: true  # sample count from chord_tolerance, within [min_samples, max_samples]; false: `samples`

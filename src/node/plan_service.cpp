@@ -112,6 +112,7 @@ bool PlanService::call(PlanTipPath::Request& req, PlanTipPath::Response& res) {
   if (!frames_.toLoad(req.goal, &goal, &why)) return fail("INVALID_INPUT", "goal: " + why, res);
   core::PlanOptions opt;
   if (!options(req, &opt, &why)) return fail("INVALID_INPUT", why, res);
+  opt.search = core::scaledSearch(p.search_budget);
   Start s;
   if (!start(req, &s, &why)) return fail("INVALID_INPUT", why, res);
   // The plan is checked against what this node does: its follower's preview from the start.

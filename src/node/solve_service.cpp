@@ -51,6 +51,12 @@ bool SolveService::call(SolveRod::Request& req, SolveRod::Response& res) {
   c.rules.compute_stability = c.params.compute_stability;
   c.rules.prefer_stable = c.params.prefer_stable;
   c.rules.sampling = core::sceneOptions(c.params, rp.diameter);
+  if (req.search_budget != 0.0 &&
+      !(req.search_budget >= core::kMinSearchBudget && req.search_budget <= core::kMaxSearchBudget))
+    return fail("invalid search_budget = " + core::num(req.search_budget) +
+                    ": valid range is 0 (the node's ~search_budget) or [0.25, 16]",
+                c.header, res);
+  c.rules.search = core::scaledSearch(req.search_budget != 0.0 ? req.search_budget : c.params.search_budget);
   const std::string method = req.method.empty() ? "direct" : req.method;
   if (method != "direct" && method != "steepest_descent")
     return fail("unknown method '" + req.method + "': valid methods are \"\" or \"direct\" (closed form) and "
@@ -146,12 +152,16 @@ bool SolveService::clamped(const SolveRod::Request& req, const Context& c, Solve
     core::Load load;
     if (!frames_.toLoad(req.wrench, &load, &err)) return invalid(err);
     target = core::ClampedTarget{false, load.force, load.torque, core::Pose{}};
-    sol = core::solveClampedWrench(c.rod, load.force, load.torque);
+    core::ClampedOptions co;
+    co.search = c.rules.search;
+    sol = core::solveClampedWrench(c.rod, load.force, load.torque, co);
   } else if (req.mode == Req::CLAMPED_POSE) {
     if (!FrameResolver::checkedPose(req.tip_pose, &target.tip, &err)) return invalid(err);
     target.held_tip = true;
     boundary = core::Boundary::BOTH_CLAMPED;
-    sol = core::solveClampedPose(c.rod, target.tip);
+    core::ClampedOptions co;
+    co.search = c.rules.search;
+    sol = core::solveClampedPose(c.rod, target.tip, co);
   } else {  // BASE_WRENCH: the chart, only labelled
     if (req.boundary != Req::BOUNDARY_CLAMPED && req.boundary != Req::BOUNDARY_BOTH_CLAMPED)
       return invalid("invalid boundary = " + std::to_string(req.boundary) +

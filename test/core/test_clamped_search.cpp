@@ -107,6 +107,50 @@ TEST(ClampedSearch, HeldTipContainsEveryStableEquilibriumOfTheReference) {
   EXPECT_GE(stable, 3);  // the reference finds some (else the test says nothing)
 }
 
+// The search's budget (scaledSearch, the node's ~search_budget): two stable equilibria (discrete Hessian positive
+// definite) of random recall targets (search_coverage's set, targets 66 and 30) beyond the reach of fewer Newton runs
+// (docs/clamped.md §7): the clearly stable one (margin 0.28), which 160 runs (the default before, budget 0.5) missed,
+// is found by the default's 320; the near-neutral one (margin 5e-4), which 640 runs miss, with budget 4 (1280 runs).
+// Each search keeps to the Newton runs its budget allows.
+TEST(ClampedSearch, TheBudgetReachesStableEquilibriaBeyondFewerStarts) {
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  auto equilibrium = [&](const Eigen::Matrix<double, 6, 1>& x) {
+    const ClampedRod c = clampedRod(rod, x.head<3>() * (A / (L * L)), x.tail<3>() * (A / L));
+    EXPECT_TRUE(c.ok);
+    const ClampedEquilibrium e = clampedEquilibrium(c);
+    const DiscreteHessian H = heldDiscreteHessian(rod, e.base_force, e.base_moment);
+    EXPECT_TRUE(H.ok) << H.message;
+    EXPECT_GT(H.min_eigenvalue, 0.0);  // stable, independently of the product's verdict
+    return e;
+  };
+  auto found = [&](const ClampedSolution& sol, const Eigen::Matrix<double, 6, 1>& x) {
+    bool f = sol.ok() && (scaledWrench(rod, sol.selected) - x).norm() <= 1e-5 * (1.0 + x.norm());
+    for (const ClampedEquilibrium& e : sol.others) f = f || (scaledWrench(rod, e) - x).norm() <= 1e-5 * (1.0 + x.norm());
+    return f;
+  };
+  Eigen::Matrix<double, 6, 1> clear, neutral;  // scaled (n L^2/A, m(0) L/A)
+  clear << 84.15512946439803, 31.751640203584984, -50.487196382123336, -19.016064313077521, -4.6247752295623101,
+      4.4286082969721798;
+  neutral << -25.212506730769913, 19.761901126232729, -13.158090827262754, 1.0177304112022929, -0.10270304603575031,
+      8.5521545714195248;
+  const ClampedEquilibrium ec = equilibrium(clear), en = equilibrium(neutral);
+  EXPECT_TRUE(found(solveClampedPose(rod, ec.tip_pose), clear));
+  ClampedOptions four;
+  four.search = scaledSearch(4.0);
+  EXPECT_TRUE(found(solveClampedPose(rod, en.tip_pose, four), neutral));
+  const ClampedSearchOptions d;
+  for (double b : {0.25, 1.0, 2.0}) {
+    const ClampedSearchResult r = searchClampedPose(rod, ec.tip_pose, scaledSearch(b));
+    EXPECT_LE(r.starts, static_cast<int>(b * d.max_starts)) << "budget " << b;  // no symmetry here: no image starts
+    EXPECT_GT(r.starts, static_cast<int>(b * d.max_starts) / 2) << "budget " << b;  // a hard target uses its budget
+  }
+  EXPECT_EQ(scaledSearch(0.5).neighbours, d.neighbours);  // never fewer samples than the default's
+  EXPECT_EQ(scaledSearch(2.0).neighbours, 2 * d.neighbours);
+  EXPECT_EQ(scaledSearch(100.0).max_starts, static_cast<int>(kMaxSearchBudget * d.max_starts));  // clamped
+  EXPECT_EQ(scaledSearch(NAN).max_starts, d.max_starts);
+}
+
 TEST(ClampedSearch, DeadLoadContainsEveryStableEquilibriumOfTheReference) {
   // The dead loads: axial compression past the Euler load with a lateral bias 1e-3 A/L^2 along a 3-D
   // direction (the buckled cantilever), and a 3-D load.

@@ -43,14 +43,20 @@ DiscreteHessian discreteCantilever(const Rod& rod, const ClampedEquilibrium& eq,
   return dr.cantileverHessian();
 }
 
-/// Discrete rod held at both ends set up from the chart, solved; its Hessian.
+/// Discrete rod held at both ends set up from the chart, solved; its Hessian. Where N segments are too coarse for the
+/// shape (Newton from the chart's nodes does not converge: a tightly curled equilibrium), with 2N, then 4N.
 DiscreteHessian discreteHeld(const Rod& rod, const ClampedEquilibrium& eq, std::size_t N) {
-  HeldDiscreteRod dr = heldDiscreteRodFrom(rod.stiffness, rod.length, chartSamples(eq, N));
   DiscreteRodOptions o;
   o.tolerance = 1e-10;
-  const DiscreteRodResult res = dr.solve(o);
-  EXPECT_TRUE(res.converged) << res.message << " residual " << res.residual;
-  return dr.hessian();
+  for (std::size_t n = N;; n *= 2) {
+    HeldDiscreteRod dr = heldDiscreteRodFrom(rod.stiffness, rod.length, chartSamples(eq, n));
+    const DiscreteRodResult res = dr.solve(o);
+    if (res.converged) return dr.hessian();
+    if (n >= 4 * N) {
+      ADD_FAILURE() << res.message << " residual " << res.residual << " at N = " << n;
+      return dr.hessian();
+    }
+  }
 }
 
 TEST(EquilibriumStabilityClamped, EulerLoadThroughTheCantileverSolver) {

@@ -39,8 +39,8 @@ TEST(NodeParameters, DefaultsAreValidAndEveryParameterIsInOneTable) {
   Names names;
   const NodeParameters defaults;
   forEachParameter(names, defaults);
-  EXPECT_EQ(names.all.size(), 35u);
-  EXPECT_EQ(names.live, 31);  // all but base_frame, tube_color, initial_force, initial_torque
+  EXPECT_EQ(names.all.size(), 36u);
+  EXPECT_EQ(names.live, 32);  // all but base_frame, tube_color, initial_force, initial_torque
 }
 
 TEST(NodeParameters, InvalidValuesNameTheParameterAndItsRange) {
@@ -52,6 +52,10 @@ TEST(NodeParameters, InvalidValuesNameTheParameterAndItsRange) {
             "invalid parameter ~chord_tolerance = 0: valid range is (0, 100] diameters");
   EXPECT_EQ(invalid([](NodeParameters& p) { p.branch_jump = 4.0; }),
             "invalid parameter ~branch_jump = 4: valid range is (0, pi] rad");
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.search_budget = 0.0; }),
+            "invalid parameter ~search_budget = 0: valid range is [0.25, 16]");
+  EXPECT_EQ(invalid([](NodeParameters& p) { p.search_budget = NAN; }),
+            "invalid parameter ~search_budget = nan: valid range is [0.25, 16]");
   EXPECT_EQ(invalid([](NodeParameters& p) { p.change_tolerance = INFINITY; }),
             "invalid parameter ~change_tolerance = inf: valid range is [0, inf) m");
   EXPECT_EQ(invalid([](NodeParameters& p) { p.tf_timeout = NAN; }),
@@ -106,6 +110,7 @@ TEST(NodeParameters, ChangedLevelsAreWhatTheChangeTouches) {
   EXPECT_EQ(levels([](NodeParameters& q) { q.publish_tf = false; }), kLevelTf | kLevelTfTimer);
   EXPECT_EQ(levels([](NodeParameters& q) { q.tf_rate = 20.0; }), kLevelTfTimer);
   EXPECT_EQ(levels([](NodeParameters& q) { q.display_rate = 10.0; }), kLevelNextUse);
+  EXPECT_EQ(levels([](NodeParameters& q) { q.search_budget = 2.0; }), kLevelFollower);
   EXPECT_EQ(levels([](NodeParameters& q) {
               q.rod.length = 1.0;
               q.tip_frame = "tip2";
@@ -124,7 +129,15 @@ TEST(NodeParameters, CoreOptionsComeFromTheParameters) {
   p.chord_tolerance = 0.02;
   p.adaptive_sampling = false;
   p.samples = 77;
+  p.search_budget = 2.0;
   const FollowerOptions o = followerOptions(p);
+  // The search budget: twice the default's atlas samples and Newton runs (held tip and dead load).
+  const ClampedSearchOptions d;
+  EXPECT_EQ(o.search.neighbours, 2 * d.neighbours);
+  EXPECT_EQ(o.search.max_starts, 2 * d.max_starts);
+  EXPECT_EQ(o.search.max_starts_wrench, 2 * d.max_starts_wrench);
+  EXPECT_EQ(o.search.max_iterations, d.max_iterations);
+  EXPECT_EQ(followerOptions(NodeParameters()).search.max_starts, d.max_starts);  // 1: the default
   EXPECT_TRUE(o.clamped_wrench);
   EXPECT_TRUE(o.ghosts);
   EXPECT_DOUBLE_EQ(o.change_tolerance, 2e-3);

@@ -514,6 +514,48 @@ TEST_F(ClampedTest, ServiceRejectsBadClampedRequests) {
   b.request.boundary = SolveRod::Request::BOUNDARY_CLAMPED;
   b.request.base_wrench.torque.y = nan;
   rejected(b, "NaN");
+  p.request.tip_pose = poseMsg(Vec3(0.5 * L, 0.2 * L, 0), Quat::Identity());
+  for (double bad : {0.1, 17.0, -1.0, nan}) {
+    p.request.search_budget = bad;
+    rejected(p, "search_budget");
+  }
+}
+
+// SolveRod's search_budget reaches the search: a steel rod (the rod fields of the request) held at a pose whose
+// stable equilibrium (margin 5e-4) lies beyond 640 Newton runs (docs/clamped.md §7, test_core's
+// TheBudgetReachesStableEquilibriaBeyondFewerStarts) lists it with search_budget 4 (1280 runs).
+TEST_F(ClampedTest, ServiceSearchBudgetReachesTheSearch) {
+  helix_rod::core::RodParameters steel;
+  steel.youngs_modulus = 200e9;
+  steel.poisson_ratio = 0.3;
+  steel.diameter = 2e-3;
+  steel.length = 0.5;
+  const double A = helix_rod::core::stiffness(steel).A, Ls = steel.length;
+  Eigen::Matrix<double, 6, 1> x;  // the equilibrium's scaled base wrench (n L^2/A, m(0) L/A)
+  x << -25.212506730769913, 19.761901126232729, -13.158090827262754, 1.0177304112022929, -0.10270304603575031,
+      8.5521545714195248;
+  SolveRod srv;
+  srv.request.mode = SolveRod::Request::CLAMPED_POSE;
+  srv.request.rod.youngs_modulus = steel.youngs_modulus;
+  srv.request.rod.poisson_ratio = steel.poisson_ratio;
+  srv.request.rod.diameter = steel.diameter;
+  srv.request.rod.length = steel.length;
+  srv.request.tip_pose = poseMsg(Vec3(0.24366146846052095, 0.041656759346579475, -0.0028312508993549867),
+                                 Quat(-0.59964285328270184, 0.78691221136369804, 0.03337369360087758,
+                                      -0.14171738315785254).normalized());
+  srv.request.search_budget = 4.0;
+  ASSERT_TRUE(call(client_, srv));
+  ASSERT_TRUE(srv.response.success) << srv.response.message;
+  bool listed = false;
+  for (const RodConfiguration& b : srv.response.branches) {
+    Eigen::Matrix<double, 6, 1> y;
+    y << baseForce(b) * (Ls * Ls / A), baseMoment(b) * (Ls / A);
+    if ((y - x).norm() > 1e-6 * (1.0 + x.norm())) continue;
+    listed = true;
+    EXPECT_EQ(b.stability, RodConfiguration::STABLE) << b.message;
+    EXPECT_GT(b.stability_margin, 0.0);
+  }
+  EXPECT_TRUE(listed) << srv.response.branches.size() << " branches: " << srv.response.message;
 }
 
 // ~wrench with ~boundary clamped: a short ramp along the load ray lambda (F, M). Each answer is the clamped rod

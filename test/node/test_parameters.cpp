@@ -38,6 +38,7 @@ TEST(Parameters, ToConfigAndFromConfigCopyEveryLiveParameter) {
   p.change_tolerance = 1e-3;
   p.compute_stability = p.prefer_stable = p.follow_branch = false;
   p.branch_jump = 0.1;
+  p.search_budget = 3.0;
   p.tf_timeout = 1.0;
   p.tip_frame = "t";
   p.axis_frame = "a";

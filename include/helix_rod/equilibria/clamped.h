@@ -249,7 +249,9 @@ struct ClampedEquilibrium {
 /// Settings of the search for every equilibrium at one target (clamped_search.h; its defaults).
 struct ClampedSearchOptions {
   int neighbours = 512;        ///< atlas samples looked at (nearest to the target; dead load: an eighth of it)
-  int max_starts = 160;        ///< Newton runs at most, held tip
+  /// Newton runs at most, held tip (320: 992 of 1000 random stable held-tip equilibria found, 160: 977, 640: 994, for
+  /// about proportional query times; docs/clamped.md §7)
+  int max_starts = 320;
   int max_starts_wrench = 24;  ///< Newton runs at most, dead load
   /// Newton iterations per run (20: 94-97 of 100 random held-tip equilibria found, 40: 98-99; docs/clamped.md §7)
   int max_iterations = 40;
@@ -257,6 +259,20 @@ struct ClampedSearchOptions {
   /// equilibria of neighbouring targets continued to this one (clamped_search.h). False inside that fallback.
   bool neighbour_fallback = true;
 };
+
+/// The range of a search budget (scaledSearch): the node's search_budget and SolveRod's search_budget.
+constexpr double kMinSearchBudget = 0.25;
+constexpr double kMaxSearchBudget = 16.0;
+
+/**
+ * @brief The search's budget scaled by @p budget: the Newton runs (held tip and dead load) are @p budget times the
+ * defaults above, the atlas samples looked at too but never fewer than the default's (1: the defaults; 2: 1024
+ * samples and 640 runs for a held tip). Recall on 1000 random stable held-tip equilibria (docs/clamped.md §7): 97.7 %
+ * at 0.5, 99.2 % at 1, 99.4 % at 2, each query costing about the budget times as much (1.94x from 0.5 to 1, 3.9x to
+ * 2). @p budget outside [kMinSearchBudget, kMaxSearchBudget] or not finite: clamped into it (not finite: 1; callers
+ * validate it first and say so).
+ */
+ClampedSearchOptions scaledSearch(double budget);
 
 /// Options of the clamped solvers.
 struct ClampedOptions {

@@ -35,6 +35,8 @@ struct RuleOptions {
   /// The Path's sampling rule (pathSamples), also where a sampled configuration's self-contact and tension are
   /// checked; chord_tolerance and radius in metres (for the rod's diameter).
   SceneOptions sampling;
+  /// The budget of the clamped search (the settle's and the snap's fallback, the service's find_others).
+  ClampedSearchOptions search;
   bool prefers() const { return compute_stability && prefer_stable; }
 };
 

@@ -18,6 +18,7 @@ namespace helix_rod::core {
  * target does not fold, and the documented multi-start search of clamped.h), which is not proven complete. Their
  * verdicts are the caller's (the planner keeps the ones its limits accept). Empty for an invalid pose.
  */
-std::vector<ClampedEquilibrium> heldEquilibriaAt(const Rod& rod, const Pose& tip);
+std::vector<ClampedEquilibrium> heldEquilibriaAt(const Rod& rod, const Pose& tip,
+                                                 const ClampedSearchOptions& search = ClampedSearchOptions());
 
 }  // namespace helix_rod::core

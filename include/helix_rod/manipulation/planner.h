@@ -41,6 +41,7 @@ struct PlanOptions {
   bool try_direct = true;       ///< first try the straight chart segment from the start to each goal
   int max_refinements = 12;     ///< preview mismatches resolved by inserting chart midpoints, at most this often
                                 ///< per OMPL path (a direct segment: at most 2, then the next goal)
+  ClampedSearchOptions search;  ///< the goal set's search budget (scaledSearch, clamped.h)
   VerdictFunction verdict;      ///< empty: bothEndsVerdict (a faster verdict drops in here)
   TipJacobianFunction jacobian; ///< empty: tipJacobian (an exact chart derivative drops in here)
   /// The quasi-static check of the gripper path (step 5 of planTipPath) from @p start: empty = previewTipPath(rod,

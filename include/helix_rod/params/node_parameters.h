@@ -53,6 +53,9 @@ struct NodeParameters {
   /// snaps. False: the verdicts are labels only; the energy rule and plain continuation decide (e.g. to follow the
   /// paper's helices, which are unstable when read as held at both ends).
   bool prefer_stable = true;
+  /// The clamped search's budget (scaledSearch, clamped.h) for the ~solve queries, the snap's fallback and the
+  /// planner's goal sets: a multiple of the default (1: 320 Newton runs from 512 atlas samples for a held tip), [0.25, 16].
+  double search_budget = 1.0;
   double change_tolerance = 0.0;     ///< [m] republish only if the shape moved more (0: always)
   double display_rate = 30.0;        ///< [Hz] most Path and marker messages a second, [0, 1000] (0: every load)
   double lod_pixels = 1000.0;        ///< on-screen size of the whole rod for the tube's level of detail (0: off)
@@ -181,6 +184,7 @@ void tolerancesTable(V&& v, P&... p) {
   v(spec("prefer_stable", kLevelFollower), p.prefer_stable...);
   v(spec("follow_branch", kLevelFollower), p.follow_branch...);
   v(spec("branch_jump", kLevelFollower, 0, 3.14159265358979323846, "(0, pi] rad", true), p.branch_jump...);
+  v(spec("search_budget", kLevelFollower, kMinSearchBudget, kMaxSearchBudget, "[0.25, 16]"), p.search_budget...);
   v(spec("tf_timeout", kLevelNextUse, 0, 10, "[0, 10] s"), p.tf_timeout...);
 }
 

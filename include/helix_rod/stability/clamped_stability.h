@@ -72,6 +72,7 @@ struct SnapOptions {
   /// x (m(0) L/A; held tip also n L^2/A) is amplitude * max(1, |x_start|).
   std::vector<double> amplitudes{0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2};
   StabilityOptions stability;  ///< for the verdicts of the candidates (mode_samples is set to 0 internally)
+  ClampedSearchOptions search;  ///< the fallback search's budget (scaledSearch, clamped.h)
 };
 
 /// The equilibrium a rod snaps to.
@@ -147,8 +148,9 @@ struct SettledRod {
  * F . r(L) for a cantilever) that the search finds at the target, said in the note (snapped stays false). On a
  * snap, sol->selected and sol->status are replaced. @p was_stable (the followed equilibrium was STABLE at the
  * previous load) words the note ("lost stability" rather than "is unstable"). Nothing stable found: sol unchanged,
- * the note says why.
+ * the note says why. @p search: the budget of every search it runs (that of the snap's fallback too).
  */
-SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarget& target, bool was_stable = false);
+SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarget& target, bool was_stable = false,
+                         const ClampedSearchOptions& search = ClampedSearchOptions());
 
 }  // namespace helix_rod::core

@@ -742,6 +742,8 @@ ClampedOptions fallbackContinuation(const ClampedSearchOptions& opt) {
   // Its searches only need a stable equilibrium near each probe to continue from: the shorter Newton budget of
   // before (20) suffices there and keeps the fallback's cost (a third less at the symmetric (-0.5, 0, 0) L).
   co.search.max_iterations = std::min(opt.max_iterations, 20);
+  // Likewise the Newton runs of before (160): the fallback runs up to 9 such searches.
+  co.search.max_starts = std::min(opt.max_starts, 160);
   return co;
 }
 
@@ -820,6 +822,17 @@ void neighbourLoads(const Rod& rod, const Vec3& force, const Vec3& torque, const
 }
 
 }  // namespace
+
+ClampedSearchOptions scaledSearch(double budget) {
+  const double b = std::isfinite(budget) ? std::clamp(budget, kMinSearchBudget, kMaxSearchBudget) : 1.0;
+  const ClampedSearchOptions d;
+  ClampedSearchOptions o = d;
+  auto scale = [b](int n) { return std::max(1, static_cast<int>(std::lround(b * n))); };
+  o.neighbours = std::max(d.neighbours, scale(d.neighbours));  // more samples help only with more runs (§7)
+  o.max_starts = scale(d.max_starts);
+  o.max_starts_wrench = scale(d.max_starts_wrench);
+  return o;
+}
 
 ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const ClampedSearchOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -98,7 +98,7 @@ SettledRod settleOrLabel(const Rod& rod, ClampedSolution* sol, const ClampedTarg
                          bool was_stable) {
   SettledRod settled;
   if (opt.prefers())
-    settled = settleClamped(rod, sol, target, was_stable);
+    settled = settleClamped(rod, sol, target, was_stable, opt.search);
   else if (opt.compute_stability && sol->ok())
     settled.verdict = clampedStability(rod, sol->selected, clampedBoundary(target.held_tip));  // a label only
   return settled;

@@ -3,9 +3,10 @@
 
 namespace helix_rod::core {
 
-std::vector<ClampedEquilibrium> heldEquilibriaAt(const Rod& rod, const Pose& tip) {
+std::vector<ClampedEquilibrium> heldEquilibriaAt(const Rod& rod, const Pose& tip, const ClampedSearchOptions& search) {
   ClampedOptions co;
   co.find_others = true;
+  co.search = search;
   const ClampedSolution sol = solveClampedPose(rod, tip, co);
   std::vector<ClampedEquilibrium> out;
   if (sol.status == Status::INVALID_INPUT) return out;

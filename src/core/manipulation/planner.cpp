@@ -270,7 +270,7 @@ PlanResult planTipPath(const core::RodParameters& params, const HeldStart& start
 
   // 1. The goal set.
   int segmented_goals = 0;
-  for (const ClampedEquilibrium& e : heldEquilibriaAt(rod, goal_pose)) {
+  for (const ClampedEquilibrium& e : heldEquilibriaAt(rod, goal_pose, opt.search)) {
     if (e.rod.segmented()) {  // not a chart point (as a segmented start)
       ++segmented_goals;
       continue;

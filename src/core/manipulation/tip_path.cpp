@@ -20,8 +20,8 @@ void unsafe(PathPreview* p, std::size_t i, const std::string& why) {
   p->reason = "pose " + std::to_string(i) + ": " + why;
 }
 
-/// The snap of the outcome @p o at pose @p i (o.settled.snapped).
-SnapEvent snapEvent(const Rod& rod, std::size_t i, const FollowOutcome& o) {
+/// The snap of the outcome @p o at pose @p i (o.settled.snapped); @p search: the follower's search budget.
+SnapEvent snapEvent(const Rod& rod, std::size_t i, const FollowOutcome& o, const ClampedSearchOptions& search) {
   const SettledRod& st = o.settled;
   SnapEvent ev;
   ev.index = i;
@@ -39,7 +39,9 @@ SnapEvent snapEvent(const Rod& rod, std::size_t i, const FollowOutcome& o) {
   StabilityOptions with_mode;
   with_mode.mode_samples = 33;
   const StabilityVerdict v = clampedStability(rod, ev.from, StabilityBoundary::BOTH_CLAMPED, with_mode);
-  const SnapResult sr = v.mode.found ? snapClamped(rod, ev.from, StabilityBoundary::BOTH_CLAMPED, v.mode)
+  SnapOptions so;
+  so.search = search;
+  const SnapResult sr = v.mode.found ? snapClamped(rod, ev.from, StabilityBoundary::BOTH_CLAMPED, v.mode, so)
                                      : SnapResult();
   if (sr.ok) {
     ev.energy_released = ev.from.energy - sr.equilibrium.energy;
@@ -163,7 +165,7 @@ PathPreview previewTipPath(RodFollower follower, const std::vector<Pose>& tips, 
     pp.contact = heldSelfContact(st.current.rod, params.diameter);
     if (!o.ok) unsafe(&out, i, std::string("no equilibrium (") + toString(o.error_status) + "): " + o.error);
     if (pp.snapped) {
-      out.snaps.push_back(snapEvent(rod, i, o));
+      out.snaps.push_back(snapEvent(rod, i, o, follower.options().search));
       unsafe(&out, i, "the rod snaps (" + o.settled.note + ")");
     }
     judge(&out, i, pp, limits);

@@ -105,6 +105,7 @@ FollowerOptions followerOptions(const NodeParameters& p) {
   FollowerOptions o;
   o.compute_stability = p.compute_stability;
   o.prefer_stable = p.prefer_stable;
+  o.search = scaledSearch(p.search_budget);
   o.sampling = sceneOptions(p, p.rod.diameter);
   o.follow_branch = p.follow_branch;
   o.branch_jump = p.branch_jump;

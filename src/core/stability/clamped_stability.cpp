@@ -427,9 +427,10 @@ struct Candidates {
 };
 
 Candidates searchAt(const Rod& rod, bool held, const Pose& tip, const Vec3& force, const Vec3& torque,
-                    const StabilityOptions& sopt) {
+                    const StabilityOptions& sopt, const ClampedSearchOptions& search) {
   Candidates c;
-  const ClampedSearchResult r = held ? searchClampedPose(rod, tip) : searchClampedWrench(rod, force, torque);
+  const ClampedSearchResult r =
+      held ? searchClampedPose(rod, tip, search) : searchClampedWrench(rod, force, torque, search);
   for (const ClampedEquilibrium& e : r.equilibria) {
     c.equilibria.push_back(e);
     c.verdicts.push_back(clampedStability(rod, e, clampedBoundary(held), sopt));
@@ -497,7 +498,7 @@ SnapResult snapClamped(const Rod& rod, const ClampedEquilibrium& start, Stabilit
   StabilityOptions sopt = opt.stability;
   sopt.mode_samples = 0;
   const bool held = boundary == StabilityBoundary::BOTH_CLAMPED;
-  const Candidates c = searchAt(rod, held, start.tip_pose, start.base_force, start.tip_moment, sopt);
+  const Candidates c = searchAt(rod, held, start.tip_pose, start.base_force, start.tip_moment, sopt, opt.search);
   const int k = nearestStable(rod, c, start);
   if (k < 0) {
     r.message += "; a search at the same " + std::string(held ? "tip pose" : "load") + " found " +
@@ -516,7 +517,8 @@ SnapResult snapClamped(const Rod& rod, const ClampedEquilibrium& start, Stabilit
   return r;
 }
 
-SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarget& target, bool was_stable) {
+SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarget& target, bool was_stable,
+                         const ClampedSearchOptions& search) {
   SettledRod out;
   const bool both = target.held_tip;
   const StabilityBoundary kind = clampedBoundary(both);
@@ -525,7 +527,7 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
     // No quasi-static path at all (nothing to continue from the unloaded / straight rod): the stable equilibrium of
     // least potential (elastic energy, minus F . r(L) for a cantilever) that the search finds at the target.
     if (sol->status == Status::INVALID_INPUT) return out;
-    const Candidates c = searchAt(rod, both, target.tip, target.force, target.torque, StabilityOptions());
+    const Candidates c = searchAt(rod, both, target.tip, target.force, target.torque, StabilityOptions(), search);
     int best = -1;
     double bu = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < c.equilibria.size(); ++i) {
@@ -579,7 +581,9 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
     out.note = (stalled ? "" : "snapped: ") + why + "; the rod rests in " + how;
   };
   SnapResult sr;
-  if (out.verdict.mode.found && !stalled) sr = snapClamped(rod, start, kind, out.verdict.mode);
+  SnapOptions snap;
+  snap.search = search;
+  if (out.verdict.mode.found && !stalled) sr = snapClamped(rod, start, kind, out.verdict.mode, snap);
   std::string snap_why = stalled                 ? std::string("no snap: not a fold")
                          : out.verdict.mode.found ? sr.message
                                                   : "no critical mode: " + out.verdict.note;
@@ -602,7 +606,7 @@ SettledRod settleClamped(const Rod& rod, ClampedSolution* sol, const ClampedTarg
   }
   // Fallback: the equilibria the search finds at the target itself, the stable one nearest in base wrench to where
   // the rod was (the equilibrium it snapped to at the fold, else the one left behind).
-  const Candidates c = searchAt(rod, both, target.tip, target.force, target.torque, StabilityOptions());
+  const Candidates c = searchAt(rod, both, target.tip, target.force, target.torque, StabilityOptions(), search);
   const ClampedEquilibrium& from = (fold && sr.ok) ? sr.equilibrium : start;
   const int k = nearestStable(rod, c, from);
   if (k < 0) {
