@@ -77,7 +77,7 @@ target_compile_options(stability_table PRIVATE ${HELIX_ROD_BENCH_OPT})
 
 # Completeness and cost of the search for every equilibrium of a clamped rod (issue 15, docs/clamped.md):
 #   search_coverage --out docs/data
-#   search_coverage --recall-only --random 1000 [--neighbours 1024 --max-starts 320] --out docs/data   (recall/budget)
+#   search_coverage --recall-only --random 1000 [--neighbours 512 --max-starts 640] --out docs/data   (recall/budget)
 add_executable(search_coverage search_coverage.cpp)
 target_include_directories(search_coverage PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../test/core)
 target_link_libraries(search_coverage helix_rod_core helix_rod_reference)

@@ -2,7 +2,7 @@
 // independent multi-start of the shooting reference, on hard held-tip poses and dead loads of the steel rod;
 // and its cost. Writes a markdown report (docs/clamped.md quotes it):
 //   search_coverage [--starts 200] [--quick] [--random 200] [--everywhere 240] [--out docs/data]
-//                   [--recall-only] [--neighbours 512] [--max-starts 160]
+//                   [--recall-only] [--neighbours 512] [--max-starts 320]
 // --random N: also N random stable equilibria of each kind (base wrenches drawn in the box, kept when STABLE), their
 // own tip pose / tip load solved: is the known equilibrium in the answer? And the cost of every query (median of 3:
 // the search alone, the solve with its search, the continuation alone as the same run's baseline).
@@ -196,6 +196,23 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--recall-only")) recall_only = true;
     else if (!std::strcmp(argv[i], "--neighbours") && i + 1 < argc) recall_opt.search.neighbours = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--max-starts") && i + 1 < argc) recall_opt.search.max_starts = std::atoi(argv[++i]);
+    else {
+      const bool help = !std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h");
+      std::fprintf(help ? stdout : stderr,
+                   "%susage: search_coverage [--starts 200] [--quick] [--random N] [--everywhere N] [--out DIR]\n"
+                   "                       [--recall-only] [--neighbours 512] [--max-starts 320]\n"
+                   "(each flag with a value needs it; the header of bench/search_coverage.cpp says what they do)\n",
+                   help ? "" : ("unknown or incomplete option '" + std::string(argv[i]) + "'\n").c_str());
+      return help ? 0 : 2;
+    }
+  }
+  if (recall_only && random <= 0) {
+    std::fprintf(stderr, "--recall-only needs --random N (N > 0)\n");
+    return 2;
+  }
+  if (recall_only && everywhere_n > 0) {
+    std::fprintf(stderr, "--recall-only runs only the --random rows: drop --everywhere\n");
+    return 2;
   }
   if (quick) starts = std::min(starts, 40);
   const Rod rod = steelRod();
@@ -257,7 +274,7 @@ int main(int argc, char** argv) {
   }
   if (everywhere_n > 0) everywhere(rod, everywhere_n, &md);
   md << "\nMeasured " << loadAverage() << " (load average at the end).\n";
-  std::printf("total stable: both %d, reference only %d, product only %d\n", tb_, tr, tp);
+  if (!recall_only) std::printf("total stable: both %d, reference only %d, product only %d\n", tb_, tr, tp);
   if (!out.empty()) {
     // --recall-only appends its rows (one run per budget) to search_recall.md.
     std::ofstream f(out + (recall_only ? "/search_recall.md" : "/search_coverage.md"),
