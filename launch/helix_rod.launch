@@ -30,6 +30,7 @@
   <arg name="grip_frame" default="" doc="a gripper's tf frame the held tip follows (empty: the YAML's, off)"/>
   <arg name="follow_rate" default="" doc="[Hz] grip_frame lookups a second, (0, 1000]"/>
   <arg name="density" default="" doc="[kg/m^3] for the gravity estimate, [0, 1e6], 0: not given"/>
+  <arg name="search_budget" default="" doc="the clamped search's budget, a multiple of the default, [0.25, 16]"/>
 
   <node pkg="helix_rod" type="helix_rod_node" name="$(arg node_name)" output="$(arg output)" required="true">
     <rosparam command="load" file="$(arg config)"/>
@@ -58,6 +59,7 @@
     <param if="$(eval grip_frame != '')" name="grip_frame" value="$(arg grip_frame)" type="str"/>
     <param if="$(eval follow_rate != '')" name="follow_rate" value="$(arg follow_rate)" type="double"/>
     <param if="$(eval density != '')" name="density" value="$(arg density)" type="double"/>
+    <param if="$(eval search_budget != '')" name="search_budget" value="$(arg search_budget)" type="double"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find helix_rod)/rviz/helix_rod.rviz"/>
