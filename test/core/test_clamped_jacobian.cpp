@@ -17,7 +17,9 @@
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/helix.h"
 #include "jacobi_reference.h"
-// The multiple shooting's Newton matrix is internal to the core (not installed): its test reaches in.
+// The multiple shooting's Newton matrix and the Carlson integrals' closed partials are internal to the core (not
+// installed): their tests reach in.
+#include "../../src/core/equilibria/elliptic_impl.h"
 #include "../../src/core/equilibria/segmented_pose.h"
 
 using namespace helix_rod::core;
@@ -273,4 +275,87 @@ TEST(ClampedJacobian, MultipleShootingMatrixMatchesDifferencesHeldAndDead) {
     }
   }
   EXPECT_EQ(checked, 24);
+}
+
+// The closed partial derivatives of Carlson's R_J(x, y, 1, p) and R_D(x, y, 1) at a phase (elliptic_impl.h
+// PhaseCarlson, what the verdicts' ClampedJacobian uses) against central differences of the double integrals
+// (Richardson, relative step 1e-3: truncation ~1e-13, rounding ~1e-13), and against the exact derivative of the
+// duplication algorithm in dual numbers (the other PhaseCarlson), at random phases (sn^2, k^2) and characteristics n
+// of either sign, including n near 0, 1 and k^2 (where the closed form falls back to the duplication).
+TEST(ClampedJacobianTest, CarlsonClosedPartialsMatchDifferencesOfTheIntegrals) {
+  using detail::Dual;
+  using D = Dual<3>;
+  std::mt19937 g(17);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double worst_fd = 0.0, worst_dual = 0.0;
+  int closed = 0, total = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const double sn2 = i % 10 == 0 ? std::pow(10.0, -6.0 * u(g)) : u(g), k2 = u(g);
+    double n;
+    switch (i % 5) {
+      case 0: n = k2 + (u(g) - 0.5) * 1e-4; break;   // near k^2
+      case 1: n = 1.0 + (u(g) - 0.5) * 1e-4; break;  // near 1
+      case 2: n = -30.0 * u(g); break;                // negative (the 1 + g pole's characteristic)
+      default: n = 0.99 * u(g) / sn2; break;           // up to P = 0.01
+    }
+    const double x = 1.0 - sn2, y = 1.0 - k2 * sn2, p = 1.0 - n * sn2;
+    if (!(p > 1e-3) || !(x > 1e-8)) continue;
+    const D X = D::variable(x, 0), Y = D::variable(y, 1), P = D::variable(p, 2);
+    const detail::PhaseCarlson<D, true> fast(X, Y, sn2);
+    const detail::PhaseCarlson<D, false> dup(X, Y, sn2);
+    const D rj = fast.rj(P), rd = fast.rd(), rj_dup = dup.rj(P), rd_dup = dup.rd();
+    ++total;
+    if (rj.d[0] != rj_dup.d[0]) ++closed;
+    // Central differences of the double integrals, Richardson from steps h and h/2.
+    const double args[3] = {x, y, p};
+    for (int a = 0; a < 3; ++a) {
+      const double h = 1e-3 * std::min(args[a], 1.0);
+      auto rjAt = [&](double t) {
+        double v[3] = {x, y, p};
+        v[a] += t;
+        return detail::rjImpl(v[0], v[1], 1.0, v[2]);
+      };
+      auto rdAt = [&](double t) {
+        double v[3] = {x, y, p};
+        v[a] += t;
+        return detail::rdImpl(v[0], v[1], 1.0);
+      };
+      auto cd = [&](auto f) {
+        const double d1 = (f(h) - f(-h)) / (2 * h), d2 = (f(0.5 * h) - f(-0.5 * h)) / h;
+        return (4.0 * d2 - d1) / 3.0;
+      };
+      const double scale_j = std::fabs(rj.v) / std::min({x, y, p}), scale_d = std::fabs(rd.v) / std::min(x, y);
+      const double e_fd = std::fabs(rj.d[a] - cd(rjAt)) / scale_j;
+      // Against the duplication: the error each contributes to T = sn^3 R_J / 3 (and D = sn^3 R_D / 3), whose arguments
+      // move by O(sn) per unit phase (d cn^2 = -2 sn cn dn du), relative to R: |partial error| sn^4 / R. (The closed
+      // partials divide by argument differences of order sn^2: their own relative error grows like eps / sn^2 as the
+      // phase nears a turning point, where T's derivative does not need it.)
+      const double w = sn2 * sn2;
+      const double e_dual = std::fabs(rj.d[a] - rj_dup.d[a]) * w / scale_j;
+      worst_fd = std::max(worst_fd, e_fd);
+      worst_dual = std::max(worst_dual, e_dual);
+      // Relative to the partial where the phase is away from a turning point (sn^2 >= 0.01); the weighted error (as
+      // for the duplication below) everywhere.
+      if (sn2 >= 0.01) {
+        EXPECT_LT(e_fd, 1e-8) << "R_J partial " << a << " at x " << x << " y " << y << " p " << p;
+      }
+      EXPECT_LT(e_fd * sn2 * sn2, 1e-12) << "R_J partial " << a << " at x " << x << " y " << y << " p " << p;
+      EXPECT_LT(e_dual, 1e-13) << "R_J partial " << a << " at x " << x << " y " << y << " p " << p;
+      if (a < 2) {
+        const double e_rd = std::fabs(rd.d[a] - cd(rdAt)) / scale_d;
+        if (sn2 >= 0.01) {
+          EXPECT_LT(e_rd, 1e-8) << "R_D partial " << a << " at x " << x << " y " << y;
+        }
+        EXPECT_LT(e_rd * sn2 * sn2, 1e-12) << "R_D partial " << a << " at x " << x << " y " << y;
+        EXPECT_LT(std::fabs(rd.d[a] - rd_dup.d[a]) * w / scale_d, 1e-13) << "R_D partial " << a;
+      } else {
+        EXPECT_EQ(rd.d[a], 0.0);
+      }
+    }
+    EXPECT_EQ(rj.v, rj_dup.v);
+    EXPECT_EQ(rd.v, rd_dup.v);
+  }
+  std::printf("[ carlson  ] %d phases, %d on the closed partials; worst R_J |partial - differences| %.2e, |partial - dual "
+              "duplication| sn^4 / (R / smallest argument) %.2e\n", total, closed, worst_fd, worst_dual);
+  EXPECT_GT(closed, total / 2) << "the closed partials are the common case";
 }

@@ -63,8 +63,9 @@ enum class Built { kOk, kFail, kConstant, kDegenerate };
 
 /// The dual chart of base wrench (n, m0) (dual inputs, seeded by the caller). kConstant: the chart has constant
 /// coefficients (straight, couple, exact helix); kDegenerate: its regularity is below kRegular (the build stops
-/// there, out->regularity set); kFail: no chart (why).
-template <int N>
+/// there, out->regularity set); kFail: no chart (why). @p Closed as for evalDual: the base's phase point must be
+/// computed as the points evaluated along it are, so that J(0) = 0 exactly (the both-ends scan starts there).
+template <int N, bool Closed = false>
 Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, bool all_halves, DualChart<N>* out,
                 std::string* why, bool stop_if_degenerate = true, double min_regularity = kRegular) {
   using D = Dual<N>;
@@ -129,7 +130,7 @@ Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, boo
   }
   const double uL = out->u0.v + cv.lambda.v * L;
   if (all_halves || !(std::fabs(uL) < cv.K.v)) curveHalves(&cv);
-  out->base = phaseAt(cv, out->u0);
+  out->base = phaseAt<Closed>(cv, out->u0);
   if (!out->base.ok) {
     *why = "the closed form is not finite at the base";
     return Built::kFail;
@@ -156,11 +157,13 @@ Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, boo
   return Built::kOk;
 }
 
-/// Pose and derivative columns [col0, col0 + N) of J at s.
-template <int N>
+/// Pose and derivative columns [col0, col0 + N) of J at s. @p Closed: the Carlson integrals' closed partials
+/// (PhaseCarlson; ClampedJacobian, the verdicts' scans), else their duplication in dual numbers (chartDerivative, the
+/// solvers' Newton: its iterates stay those the search's coverage was measured with, see docs/stability_of_equilibria.md §5).
+template <int N, bool Closed = false>
 bool evalDual(const DualChart<N>& ch, double s, int col0, Pose* pose, Eigen::Matrix<double, 6, 6>* J) {
   using D = Dual<N>;
-  const PhasePointT<D> q = phaseAt(ch.curve, ch.u0 + ch.curve.lambda * s);
+  const PhasePointT<D> q = phaseAt<Closed>(ch.curve, ch.u0 + ch.curve.lambda * s);
   if (!q.ok) return false;
   // r = G (r_e(u) - r_e(u0)), Q = G Q_e(u) Q_e(u0)^-1 G^-1 (chartPose, with the s-independent maps precomputed; a
   // product of unit quaternions, normalised to rounding).
@@ -311,7 +314,7 @@ ClampedJacobian::ClampedJacobian(const ClampedRod& c, bool allow_displaced) {
   } else {
     detail::V3<detail::Dual<6>> nd, md;
     detail::seed<6>(c.base_force, c.base_moment, &nd, &md);
-    detail::Built b = detail::buildDual<6>(c.rod, nd, md, true, &impl->chart[0], &impl->message);
+    detail::Built b = detail::buildDual<6, true>(c.rod, nd, md, true, &impl->chart[0], &impl->message);
     if (b == detail::Built::kConstant) {
       impl->constant = true;
       impl->cj = detail::constantJacobi(c);
@@ -329,7 +332,7 @@ ClampedJacobian::ClampedJacobian(const ClampedRod& c, bool allow_displaced) {
       for (int i = 0; i < 4 && b == detail::Built::kOk; ++i) {
         detail::seed<6>(c.base_force + t[i] * (A / (L * L)) * e.head<3>(), c.base_moment + t[i] * (A / L) * e.tail<3>(),
                         &nd, &md);
-        b = detail::buildDual<6>(c.rod, nd, md, true, &impl->chart[i], &impl->message, false);
+        b = detail::buildDual<6, true>(c.rod, nd, md, true, &impl->chart[i], &impl->message, false);
       }
     }
     impl->ok = b != detail::Built::kFail;
@@ -359,11 +362,11 @@ Eigen::Matrix<double, 6, 6> ClampedJacobian::at(double s, Pose* pose, bool* ok) 
     J = detail::constantAt(impl_->cj, s);
     good = J.allFinite();
   } else if (!impl_->displaced) {
-    good = detail::evalDual<6>(impl_->chart[0], s, 0, pose, &J);
+    good = detail::evalDual<6, true>(impl_->chart[0], s, 0, pose, &J);
   } else {
     Eigen::Matrix<double, 6, 6> Ji[4];
     good = true;
-    for (int i = 0; i < 4 && good; ++i) good = detail::evalDual<6>(impl_->chart[i], s, 0, nullptr, &Ji[i]);
+    for (int i = 0; i < 4 && good; ++i) good = detail::evalDual<6, true>(impl_->chart[i], s, 0, nullptr, &Ji[i]);
     if (good) J = (2.0 * (Ji[0] + Ji[1]) - 0.5 * (Ji[2] + Ji[3])) / 3.0;
     if (pose) *pose = clampedPose(impl_->rod, s);
   }

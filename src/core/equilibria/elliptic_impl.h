@@ -379,23 +379,86 @@ Dual<N> RC(Dual<N> x, Dual<N> y) {
   return viaPartials<N, 2>({x, y}, [](const auto& b) { return rcImpl(b[0], b[1]); });
 }
 
+/// Carlson's R_D(x, y, 1) and R_J(x, y, 1, p) at one phase (x = cn^2, y = dn^2 there), for each p the phase needs.
+/// In double, and in dual numbers unless @p Closed: the integrals themselves (duals: duplication in dual numbers).
+template <class T, bool Closed = false>
+struct PhaseCarlson {
+  T cn2, dn2;
+  double sn2 = 0.0;
+  PhaseCarlson(const T& cn2_, const T& dn2_, double sn2_) : cn2(cn2_), dn2(dn2_), sn2(sn2_) {}
+  T rd() const { return RD(cn2, dn2, T(1.0)); }
+  T rj(const T& p) const { return RJ(cn2, dn2, T(1.0), p); }
+};
+
+/// In dual numbers with @p Closed: the values in double, the derivative from the integrals' partial derivatives in closed form (the
+/// partial fractions of their integrands; the duplication in dual numbers costs 4-5 times as much):
+///   d R_J(x, y, z, p)/d x_i = (R_D(.., x_i) - R_J) / (2 (x_i - p)),   x_i one of x, y, z,
+///   d R_J/d p from Euler's relation  x R_J,x + y R_J,y + z R_J,z + p R_J,p = -3/2 R_J  (R_J is homogeneous),
+///   d R_D(x, y, z)/d x = (R_D(y, z, x) - R_D(x, y, z)) / (2 (x - z)),  likewise in y,
+/// with R_D(.., x_i) the R_D whose last argument is x_i: three per phase, shared by every p. The partials divide by
+/// differences of the arguments, each of order sn^2 times (n - 1, n - k^2, n, 1 or k^2): where one is below
+/// kClosedPartials sn^2 (a characteristic n near 0, 1 or k^2, a near-circular orbit) or a partial is not finite (cn = 0)
+/// the duplication in dual numbers is used instead. (The absolute error of the closed partials is then below
+/// ~eps sn^2 / kClosedPartials in the integral T = sn^3/3 R_J, whose arguments move by O(sn^2).)
+constexpr double kClosedPartials = 1e-3;
+
+template <int N>
+struct PhaseCarlson<Dual<N>, true> {
+  using D = Dual<N>;
+  D cn2, dn2;
+  double sn2 = 0.0;
+  double x = 0.0, y = 0.0;
+  mutable bool have_rd = false;
+  mutable double rd_x = 0.0, rd_y = 0.0, rd_z = 0.0;  ///< R_D(y, 1, x), R_D(x, 1, y), R_D(x, y, 1)
+  PhaseCarlson(const D& cn2_, const D& dn2_, double sn2_) : cn2(cn2_), dn2(dn2_), sn2(sn2_), x(cn2_.v), y(dn2_.v) {}
+  bool separated(double d) const { return std::fabs(d) >= kClosedPartials * sn2; }
+  bool triple() const {
+    if (!have_rd) {
+      rd_x = rdImpl(y, 1.0, x);
+      rd_y = rdImpl(x, 1.0, y);
+      rd_z = rdImpl(x, y, 1.0);
+      have_rd = true;
+    }
+    return std::isfinite(rd_x) && std::isfinite(rd_y) && std::isfinite(rd_z);
+  }
+  D rd() const {
+    if (!(sn2 > 0.0) || !separated(x - 1.0) || !separated(y - 1.0) || !triple()) return RD(cn2, dn2, D(1.0));
+    const double gx = (rd_x - rd_z) / (2.0 * (x - 1.0)), gy = (rd_y - rd_z) / (2.0 * (y - 1.0));
+    D r(rd_z);
+    for (int c = 0; c < N; ++c) r.d[c] = gx * cn2.d[c] + gy * dn2.d[c];
+    return r;
+  }
+  D rj(const D& P) const {
+    const double p = P.v;
+    if (!(sn2 > 0.0) || !(p > 0.0) || !separated(x - p) || !separated(y - p) || !separated(1.0 - p) || !triple())
+      return RJ(cn2, dn2, D(1.0), P);
+    const double v = rjImpl(x, y, 1.0, p);
+    const double gx = (rd_x - v) / (2.0 * (x - p)), gy = (rd_y - v) / (2.0 * (y - p)), gz = (rd_z - v) / (2.0 * (1.0 - p));
+    const double gp = -(1.5 * v + x * gx + y * gy + gz) / p;
+    if (!std::isfinite(v) || !std::isfinite(gx) || !std::isfinite(gy) || !std::isfinite(gp)) return RJ(cn2, dn2, D(1.0), P);
+    D r(v);
+    for (int c = 0; c < N; ++c) r.d[c] = gx * cn2.d[c] + gy * dn2.d[c] + gp * P.d[c];
+    return r;
+  }
+};
+
 /// T(n; r) = integral_0^r sn^2/(1 - n sn^2) = (sn^3/3) R_J(cn^2, dn^2, 1, P), P = 1 - n sn^2 (> 0), r reduced.
-template <class T>
-T tReduced(const T& sn, const T& cn2, const T& dn2, const T& P) {
+template <class T, bool Closed>
+T tReduced(const T& sn, const PhaseCarlson<T, Closed>& cj, const T& P) {
   if (sn == 0.0) return T(0.0);
-  return sn * sn * sn / 3.0 * RJ(cn2, dn2, T(1.0), P);
+  return sn * sn * sn / 3.0 * cj.rj(P);
 }
 
 /// Pi(n; r) = integral_0^r du/(1 - n sn^2) for a reduced r, P = 1 - n sn^2 given in a stable form.
 /// n >= -1: r + n T(n; r). n < -1: the cancellation of r + n T as n -> -inf (the tangent near a pole) is avoided
 /// with Pi(n) + Pi(k^2/n) = F + sqrt(c) R_C((c-1)(c-k^2), (c-n)(c-k^2/n)), c = 1/sn^2 (DLMF 19.7.8):
 ///   Pi(n; r) = sn R_C(cn^2 dn^2, P P') - (k^2/n) T(k^2/n; r),  P' = 1 - (k^2/n) sn^2.
-template <class T>
-T piReduced(const T& n, const T& k2, const T& r, const T& sn, const T& cn2, const T& dn2, const T& P) {
-  if (n >= -1.0) return r + (n == 0.0 ? T(0.0) : T(n * tReduced(sn, cn2, dn2, P)));
+template <class T, bool Closed>
+T piReduced(const T& n, const T& k2, const T& r, const T& sn, const PhaseCarlson<T, Closed>& cj, const T& P) {
+  if (n >= -1.0) return r + (n == 0.0 ? T(0.0) : T(n * tReduced(sn, cj, P)));
   if (sn == 0.0) return T(0.0);
   const T kn = k2 / n, Pp = 1.0 - kn * sn * sn;
-  return sn * RC(cn2 * dn2, P * Pp) - (kn == 0.0 ? T(0.0) : T(kn * tReduced(sn, cn2, dn2, Pp)));
+  return sn * RC(cj.cn2 * cj.dn2, P * Pp) - (kn == 0.0 ? T(0.0) : T(kn * tReduced(sn, cj, Pp)));
 }
 
 /// Pi(n; K) (complete), one_minus_n = 1 - n in a stable form.
@@ -677,8 +740,9 @@ bool finiteQuat(const Q& q) {
          std::isfinite(value(q.z()));
 }
 
-/// The closed form at phase @p u (evaluatePhase, elliptic.h), for a curve in any scalar.
-template <class Cv, class T>
+/// The closed form at phase @p u (evaluatePhase, elliptic.h), for a curve in any scalar; @p Closed: dual numbers take
+/// the Carlson integrals' derivatives from their closed partials (PhaseCarlson).
+template <bool Closed = false, class Cv, class T>
 typename PhaseOf<T>::type phaseAt(const Cv& cv, const T& u) {
   using P = typename PhaseOf<T>::type;
   using std::fabs;
@@ -719,27 +783,28 @@ typename PhaseOf<T>::type phaseAt(const Cv& cv, const T& u) {
     hv = local.get();
   }
   // zeta = g1 s + (dg/lambda) D(u).
+  const PhaseCarlson<T, Closed> cj(cn2, dn2, value(sn2));
   T D = 0.0;
   if (dg != 0.0) {
     D = j2 * hv->d_half + z.extra;
-    if (sn != 0.0) D += sn * sn2 / 3.0 * RD(cn2, dn2, T(1.0));
+    if (sn != 0.0) D += sn * sn2 / 3.0 * cj.rd();
   }
   q.zeta = cv.g1 * q.sigma + dg / lam * D;
   // psi = psi_rate s + psi_coeff T(n_psi; u), 1 - n_psi sn^2 = (a - p g)/(a - p g1).
   T Tpsi = 0.0;
   if (cv.psi_coeff != 0.0) {
-    Tpsi = j2 * hv->t_psi_half + tReduced(sn, cn2, dn2, T(q.apg / cv.apg1));
+    Tpsi = j2 * hv->t_psi_half + tReduced(sn, cj, T(q.apg / cv.apg1));
     if (z.extra != 0.0) Tpsi += z.extra * (cv.apg1 / cv.apg2);
   }
   q.psi = cv.psi_rate * q.sigma + cv.psi_coeff * Tpsi;
   // phi +- spin from Pi(n_-+; u), 1 - n_+ sn^2 = (1 - g)/(1 - g1), 1 - n_- sn^2 = (1 + g)/(1 + g1).
   T Pp = 0.0, Pm = 0.0;
   if (cv.c_plus != 0.0) {
-    Pp = j2 * hv->pi_plus_half + piReduced(T(cv.n_plus), T(cv.k2), z.r, sn, cn2, dn2, T(q.om / cv.om1));
+    Pp = j2 * hv->pi_plus_half + piReduced(T(cv.n_plus), T(cv.k2), z.r, sn, cj, T(q.om / cv.om1));
     if (z.extra != 0.0) Pp += z.extra * (cv.om1 / cv.om2);
   }
   if (cv.c_minus != 0.0) {
-    Pm = j2 * hv->pi_minus_half + piReduced(T(cv.n_minus), T(cv.k2), z.r, sn, cn2, dn2, T(q.op / cv.op1));
+    Pm = j2 * hv->pi_minus_half + piReduced(T(cv.n_minus), T(cv.k2), z.r, sn, cj, T(q.op / cv.op1));
     if (z.extra != 0.0) Pm += z.extra * (cv.op1 / cv.op2);
   }
   const T tw = (cv.twist_rate - c.m) * q.sigma;

@@ -189,6 +189,9 @@ ScanOutcome chartScan(double h0, double horizon, const Fields& fields, const Slo
       slope(x, Q, &Qd);
       g = sampleOf<NX>(Q, Qd, &dg);
     }
+    // Both ends: J(0) = 0, so g(0) = g'(0) = 0 exactly; rounding in J(0) must not give it a sign (the first interval
+    // would then hold a sign change at the clamp).
+    if (NX == 6 && k == 0) g = dg = 0.0;
     out.steps = k;
     found = scanner.add(x, g, dg);
     if (failed) {
@@ -229,7 +232,8 @@ ScanOutcome scanOnChart(const ClampedJacobian& J, const Scales& sc, double s0, d
   };
   auto slope = [&](double x, const Zm& Q, Zm* Qd) {
     point(x);
-    *Qd = generator(cur) * Q;
+    // Fixed-size 12 x 12 times 12 x 6: Eigen would take its blocked GEMM path (packing, ~5x the arithmetic).
+    *Qd = generator(cur).lazyProduct(Q);
   };
   Zm Zr = Zm::Zero();
   ScanOutcome out = chartScan<NX>(h0, horizon, fields, slope, &Zr);
