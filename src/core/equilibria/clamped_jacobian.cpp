@@ -159,7 +159,8 @@ Built buildDual(const Rod& rod, const V3<Dual<N>>& n, const V3<Dual<N>>& m0, boo
 
 /// Pose and derivative columns [col0, col0 + N) of J at s. @p Closed: the Carlson integrals' closed partials
 /// (PhaseCarlson; ClampedJacobian, the verdicts' scans), else their duplication in dual numbers (chartDerivative, the
-/// solvers' Newton: its iterates stay those the search's coverage was measured with, see docs/stability_of_equilibria.md §5).
+/// solvers' Newton: its iterates stay those the search's coverage was measured with; docs/stability_of_equilibria.md
+/// §5).
 template <int N, bool Closed = false>
 bool evalDual(const DualChart<N>& ch, double s, int col0, Pose* pose, Eigen::Matrix<double, 6, 6>* J) {
   using D = Dual<N>;

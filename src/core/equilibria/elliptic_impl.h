@@ -390,16 +390,17 @@ struct PhaseCarlson {
   T rj(const T& p) const { return RJ(cn2, dn2, T(1.0), p); }
 };
 
-/// In dual numbers with @p Closed: the values in double, the derivative from the integrals' partial derivatives in closed form (the
-/// partial fractions of their integrands; the duplication in dual numbers costs 4-5 times as much):
+/// In dual numbers with @p Closed: the values in double, the derivative from the integrals' partial derivatives in
+/// closed form (the partial fractions of their integrands; the duplication in dual numbers costs 4-5 times as much):
 ///   d R_J(x, y, z, p)/d x_i = (R_D(.., x_i) - R_J) / (2 (x_i - p)),   x_i one of x, y, z,
 ///   d R_J/d p from Euler's relation  x R_J,x + y R_J,y + z R_J,z + p R_J,p = -3/2 R_J  (R_J is homogeneous),
 ///   d R_D(x, y, z)/d x = (R_D(y, z, x) - R_D(x, y, z)) / (2 (x - z)),  likewise in y,
 /// with R_D(.., x_i) the R_D whose last argument is x_i: three per phase, shared by every p. The partials divide by
 /// differences of the arguments, each of order sn^2 times (n - 1, n - k^2, n, 1 or k^2): where one is below
-/// kClosedPartials sn^2 (a characteristic n near 0, 1 or k^2, a near-circular orbit) or a partial is not finite (cn = 0)
-/// the duplication in dual numbers is used instead. (The absolute error of the closed partials is then below
-/// ~eps sn^2 / kClosedPartials in the integral T = sn^3/3 R_J, whose arguments move by O(sn^2).)
+/// kClosedPartials sn^2 (a characteristic n near 0, 1 or k^2, a near-circular orbit) or a partial is not finite
+/// (cn = 0) the duplication in dual numbers is used instead. (Elsewhere a partial's error is below
+/// ~eps R / (kClosedPartials sn^2), so its share of the error in T = sn^3/3 R_J, whose arguments move by O(sn) per unit
+/// phase, stays below ~eps sn^2 / kClosedPartials.)
 constexpr double kClosedPartials = 1e-3;
 
 template <int N>
@@ -433,9 +434,11 @@ struct PhaseCarlson<Dual<N>, true> {
     if (!(sn2 > 0.0) || !(p > 0.0) || !separated(x - p) || !separated(y - p) || !separated(1.0 - p) || !triple())
       return RJ(cn2, dn2, D(1.0), P);
     const double v = rjImpl(x, y, 1.0, p);
-    const double gx = (rd_x - v) / (2.0 * (x - p)), gy = (rd_y - v) / (2.0 * (y - p)), gz = (rd_z - v) / (2.0 * (1.0 - p));
+    const double gx = (rd_x - v) / (2.0 * (x - p)), gy = (rd_y - v) / (2.0 * (y - p));
+    const double gz = (rd_z - v) / (2.0 * (1.0 - p));
     const double gp = -(1.5 * v + x * gx + y * gy + gz) / p;
-    if (!std::isfinite(v) || !std::isfinite(gx) || !std::isfinite(gy) || !std::isfinite(gp)) return RJ(cn2, dn2, D(1.0), P);
+    if (!std::isfinite(v) || !std::isfinite(gx) || !std::isfinite(gy) || !std::isfinite(gp))
+      return RJ(cn2, dn2, D(1.0), P);
     D r(v);
     for (int c = 0; c < N; ++c) r.d[c] = gx * cn2.d[c] + gy * dn2.d[c] + gp * P.d[c];
     return r;

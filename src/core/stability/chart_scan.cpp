@@ -178,20 +178,21 @@ ScanOutcome chartScan(double h0, double horizon, const Fields& fields, const Slo
   bool found = false;
   for (int k = 0; k <= n && !found; ++k) {
     const double x = k == n ? horizon : k * h;
-    Zm Q;
-    if (!fields(x, &Q)) {
-      out.message = "the chart's derivative is not available at s/L = " + std::to_string(x);
-      return out;
-    }
+    // Both ends: J(0) = 0, so g(0) = g'(0) = 0 exactly, not what J(0) rounds to (a sign there would put a sign change
+    // in the first interval, at the clamp); the caller has checked the chart's derivative at s = 0.
     double g = 0.0, dg = 0.0;
-    if (orthonormal(&Q)) {
-      Zm Qd;
-      slope(x, Q, &Qd);
-      g = sampleOf<NX>(Q, Qd, &dg);
+    if (!(NX == 6 && k == 0)) {
+      Zm Q;
+      if (!fields(x, &Q)) {
+        out.message = "the chart's derivative is not available at s/L = " + std::to_string(x);
+        return out;
+      }
+      if (orthonormal(&Q)) {
+        Zm Qd;
+        slope(x, Q, &Qd);
+        g = sampleOf<NX>(Q, Qd, &dg);
+      }
     }
-    // Both ends: J(0) = 0, so g(0) = g'(0) = 0 exactly; rounding in J(0) must not give it a sign (the first interval
-    // would then hold a sign change at the clamp).
-    if (NX == 6 && k == 0) g = dg = 0.0;
     out.steps = k;
     found = scanner.add(x, g, dg);
     if (failed) {
