@@ -151,6 +151,81 @@ TEST(ClampedSearch, TheBudgetReachesStableEquilibriaBeyondFewerStarts) {
   EXPECT_EQ(scaledSearch(NAN).max_starts, d.max_starts);
 }
 
+// The Newton runs' early exits (ClampedSearchOptions::early_exits, src/core/equilibria/clamped_newton.h: a run that
+// contracts onto a solution found before, or stalls, stops) cost chart evaluations, not equilibria: on hard held
+// poses and dead loads, every stable equilibrium the search finds without them it finds with them.
+TEST(ClampedSearch, EarlyExitsLoseNoStableEquilibrium) {
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  ClampedSearchOptions off;
+  off.early_exits = false;
+  const ClampedSearchOptions on;
+  auto stable = [&](const ClampedSearchResult& r, StabilityBoundary b) {
+    std::vector<Eigen::Matrix<double, 6, 1>> xs;
+    for (const ClampedEquilibrium& e : r.equilibria)
+      if (clampedStability(rod, e, b).stability == Stability::STABLE) xs.push_back(scaledWrench(rod, e));
+    return xs;
+  };
+  long evals_on = 0, evals_off = 0;
+  int compared = 0;
+  std::vector<search_reference::Target> targets;
+  for (int i : {0, 7, 11}) targets.push_back(search_reference::hardPoses()[i]);
+  for (int i : {0, 6}) targets.push_back(search_reference::hardLoads()[i]);
+  // And tip poses of stable equilibria reached from few of the atlas's starts: the clearly stable one of
+  // TheBudgetReachesStableEquilibriaBeyondFewerStarts (found from the 160th-320th start: the test fails with
+  // exits that stop runs far from a solution found, e.g. stall_window 2 or radius 100), and random ones drawn as
+  // bench/search_coverage's recall set.
+  {
+    Eigen::Matrix<double, 6, 1> clear;
+    clear << 84.15512946439803, 31.751640203584984, -50.487196382123336, -19.016064313077521, -4.6247752295623101,
+        4.4286082969721798;
+    const ClampedRod c = clampedRod(rod, clear.head<3>() * (A / (L * L)), clear.tail<3>() * (A / L));
+    search_reference::Target t;
+    t.name = "clearly stable, reached from few starts";
+    t.tip = Pose{clampedPose(c, L).position / L, clampedPose(c, L).orientation};
+    targets.push_back(t);
+  }
+  std::mt19937 g(11u);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  while (targets.size() < 9) {
+    Eigen::Matrix<double, 6, 1> x;
+    x << 60.0 * u(g), 60.0 * u(g), 60.0 * u(g), 12.0 * u(g), 12.0 * u(g), 12.0 * u(g);
+    if (u(g) > 0.5) x[0] = 100.0 + 100.0 * u(g);
+    if (x.head<3>().norm() > kSearchForceBox || x.tail<3>().norm() > kSearchMomentBox) continue;
+    const ClampedRod c = clampedRod(rod, x.head<3>() * (A / (L * L)), x.tail<3>() * (A / L));
+    if (!c.ok) continue;
+    const ClampedEquilibrium e = clampedEquilibrium(c);
+    if (clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED).stability != Stability::STABLE) continue;
+    search_reference::Target t;
+    t.name = "random stable equilibrium " + std::to_string(targets.size() - 5);
+    t.tip = Pose{e.tip_pose.position / L, e.tip_pose.orientation};
+    targets.push_back(t);
+  }
+  for (const search_reference::Target& t : targets) {
+    SCOPED_TRACE(t.name);
+    const Pose tip{t.tip.position * L, t.tip.orientation};
+    const Vec3 F = t.force * (A / (L * L)), M = t.torque * (A / L);
+    auto search = [&](const ClampedSearchOptions& o) {
+      return t.held ? searchClampedPose(rod, tip, o) : searchClampedWrench(rod, F, M, o);
+    };
+    const ClampedSearchResult a = search(on), b = search(off);
+    evals_on += a.evaluations;
+    evals_off += b.evaluations;
+    const StabilityBoundary bd = clampedBoundary(t.held);
+    const auto with = stable(a, bd);
+    for (const auto& x : stable(b, bd)) {
+      bool in = false;
+      for (const auto& y : with) in = in || (x - y).norm() <= 1e-6 * (1.0 + x.norm());
+      EXPECT_TRUE(in) << "a stable equilibrium found only without the early exits: " << x.transpose();
+      ++compared;
+    }
+  }
+  std::printf("[ search   ] early exits: %d stable equilibria compared; chart evaluations %ld with, %ld without\n",
+              compared, evals_on, evals_off);
+  EXPECT_GE(compared, 12);  // the targets have stable equilibria (else the test says nothing)
+  EXPECT_LT(evals_on, evals_off);
+}
+
 TEST(ClampedSearch, DeadLoadContainsEveryStableEquilibriumOfTheReference) {
   // The dead loads: axial compression past the Euler load with a lateral bias 1e-3 A/L^2 along a 3-D
   // direction (the buckled cantilever), and a 3-D load.

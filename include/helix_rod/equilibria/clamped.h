@@ -255,6 +255,9 @@ struct ClampedSearchOptions {
   int max_starts_wrench = 24;  ///< Newton runs at most, dead load
   /// Newton iterations per run (20: 94-97 of 100 random held-tip equilibria found, 40: 98-99; docs/clamped.md §7)
   int max_iterations = 40;
+  /// A Newton run stops early where it contracts onto a solution already found or stalls (src/core/equilibria/
+  /// clamped_newton.h): 0.75 of the held-tip query's time, the same equilibria found (docs/clamped.md §7).
+  bool early_exits = true;
   /// When the atlas's starts give no STABLE equilibrium (held tip closer than L, or a dead load): the stable
   /// equilibria of neighbouring targets continued to this one (clamped_search.h). False inside that fallback.
   bool neighbour_fallback = true;

@@ -874,10 +874,15 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   // Samples of filled cells first, then the others, each by distance.
   std::stable_partition(nn.begin(), nn.end(), [&](const auto& v) { return atlas->held[v.second].stable_cell; });
   Basins<6> basins;
+  // A run that contracts onto a solution found before, or stalls, stops early (clamped_newton.h).
+  clamped_internal::ColdStartGuard<6> guard;
+  guard.known = &basins.found;
+  guard.weight << 0.125, 0.125, 0.125, 1.0, 1.0, 1.0;  // basinDistance
   auto tryStart = [&](const Vec6& x) {
     basins.tryStart(x, kBasinRadius, basinDistance, [&](Vec6* y) {
       ++res.starts;
-      return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, &res.evaluations);
+      return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, &res.evaluations,
+                                          opt.early_exits ? &guard : nullptr);
     });
   };
   const std::vector<Vec6>& found = basins.found;
@@ -948,12 +953,14 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   std::vector<KdTree<6>::Neighbour> nn;
   atlas->dead_tree[g].knn(loadKey(F, M, a), std::max(1, opt.neighbours / 8), &nn);
   Basins<3> basins;
+  clamped_internal::ColdStartGuard<3> guard;  // as the held tip's
+  guard.known = &basins.found;
   auto tryStart = [&](const Vec3& x) {
     basins.tryStart(x, kWrenchBasinRadius, [](const Vec3& p, const Vec3& q) { return (p - q).norm(); },
                     [&](Vec3* y) {
                       ++res.starts;
                       return clamped_internal::newtonWrench(rod, force, torque, res.symmetric, y, opt.max_iterations,
-                                                            &res.evaluations);
+                                                            &res.evaluations, opt.early_exits ? &guard : nullptr);
                     });
   };
   const std::vector<Vec3>& found = basins.found;

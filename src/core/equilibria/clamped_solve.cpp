@@ -321,9 +321,10 @@ struct Point {
 /// the solution, e.g. 17 Broyden steps from |R| = 5e-3 to the floor where the refreshed one takes 3; the search's
 /// cold starts, whose iteration budget is small).
 /// Converged: |R|_inf <= floor; then p->chart is the chart of p->x and p->J its Jacobian.
+/// `guard`: the search's early exits (clamped_newton.h, ColdStartGuard): false as soon as one applies.
 template <int N>
 bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool monotone, bool fresh_start,
-            double loose = 0.0, double slow = 0.0) {
+            double loose = 0.0, double slow = 0.0, const clamped_internal::ColdStartGuard<N>* guard = nullptr) {
   auto tol = [&](const VecN<N>& x) { return std::max(P.floor(x, t), loose); };
   // The chart of p->x (the dual evaluations give R and J, not the double chart the caller keeps).
   bool chart_current = false;
@@ -349,8 +350,23 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
     }
   }
   double rn = p->R.template lpNorm<Eigen::Infinity>();
+  constexpr int kHistory = 64;
+  double least[kHistory];  // least[i]: min |R| over the iterates 0..i (the stall exit)
+  VecN<N> previous = p->x;
   for (int it = 0; it < max_it; ++it) {
     if (rn <= tol(p->x)) return done(true);
+    if (guard && it < kHistory) {
+      least[it] = it > 0 ? std::min(least[it - 1], rn) : rn;
+      const int w = guard->stall_window;
+      if (w > 0 && it >= w && rn > 1e-2 && least[it] > 0.9 * least[it - w]) return false;
+      if (guard->known && it > 0) {
+        for (const VecN<N>& s : *guard->known) {
+          const double d1 = (p->x - s).cwiseProduct(guard->weight).norm();
+          if (d1 < guard->radius && d1 < 0.5 * (previous - s).cwiseProduct(guard->weight).norm()) return false;
+        }
+      }
+      previous = p->x;
+    }
     VecN<N> d;
     if (!solveLinear<N>(p->J, p->R, &d, nullptr, P.symmetric)) {
       if (fresh) return false;
@@ -1436,12 +1452,12 @@ WrenchProblem fixedWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool sym
 }
 
 template <int N>
-bool newtonAt(const PathProblem<N>& P, VecN<N>* x, int max_it) {
+bool newtonAt(const PathProblem<N>& P, VecN<N>* x, int max_it, const ColdStartGuard<N>* guard) {
   Point<N> p;
   p.x = *x;
   if (P.symmetric) P.gauge(&p.x);
   // Cold starts of the search: a fresh Jacobian wherever Broyden's steps stop at least halving |R|.
-  const bool ok = newton(P, 1.0, &p, max_it, false, true, 0.0, 0.5);
+  const bool ok = newton(P, 1.0, &p, max_it, false, true, 0.0, 0.5, guard);
   if (ok) *x = p.x;
   return ok;
 }
@@ -1462,17 +1478,19 @@ ClampedEquilibrium equilibriumAt(const PathProblem<N>& P, const VecN<N>& x, Resi
 Vec3 rotationVector(const Quat& q) { return core::rotationVector(q); }
 Eigen::Matrix3d leftJacobianInverse(const Vec3& th) { return core::leftJacobianInverse(th); }
 
-bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int max_it, long* evals) {
+bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int max_it, long* evals,
+                const ColdStartGuard<6>* guard) {
   const PoseProblem P = fixedPose(rod, tip, symmetric);
-  const bool ok = newtonAt<6>(P, x, max_it);
+  const bool ok = newtonAt<6>(P, x, max_it, guard);
   *evals += P.evals;
   return ok;
 }
 
-bool newtonWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, Vec3* x, int max_it, long* evals) {
+bool newtonWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, Vec3* x, int max_it, long* evals,
+                  const ColdStartGuard<3>* guard) {
   const WrenchProblem P = fixedWrench(rod, F, M, symmetric);
   VecN<3> y = *x;
-  const bool ok = newtonAt<3>(P, &y, max_it);
+  const bool ok = newtonAt<3>(P, &y, max_it, guard);
   if (ok) *x = y;
   *evals += P.evals;
   return ok;
