@@ -173,8 +173,8 @@ TEST(ClampedSearch, EarlyExitsLoseNoStableEquilibrium) {
   for (int i : {0, 6}) targets.push_back(search_reference::hardLoads()[i]);
   // And tip poses of stable equilibria reached from few of the atlas's starts: the clearly stable one of
   // TheBudgetReachesStableEquilibriaBeyondFewerStarts (found from the 160th-320th start: the test fails with
-  // exits that stop runs far from a solution found, e.g. stall_window 2 or radius 100), and random ones drawn as
-  // bench/search_coverage's recall set.
+  // exits that stop runs far from a solution found, e.g. stall_window 2 or radius 100), and random ones drawn like
+  // bench/search_coverage's recall set (the same box and seed, without its random twist under tension).
   {
     Eigen::Matrix<double, 6, 1> clear;
     clear << 84.15512946439803, 31.751640203584984, -50.487196382123336, -19.016064313077521, -4.6247752295623101,
@@ -182,7 +182,8 @@ TEST(ClampedSearch, EarlyExitsLoseNoStableEquilibrium) {
     const ClampedRod c = clampedRod(rod, clear.head<3>() * (A / (L * L)), clear.tail<3>() * (A / L));
     search_reference::Target t;
     t.name = "clearly stable, reached from few starts";
-    t.tip = Pose{clampedPose(c, L).position / L, clampedPose(c, L).orientation};
+    const Pose p = clampedPose(c, L);
+    t.tip = Pose{p.position / L, p.orientation};
     targets.push_back(t);
   }
   std::mt19937 g(11u);

@@ -46,6 +46,8 @@ constexpr double kDeadForceScale = 2.0;
 // Two starts (or a start and a solution) closer than this (force / 8 and moment, scaled) share a basin.
 constexpr double kBasinRadius = 0.75;
 constexpr double kWrenchBasinRadius = 0.3;
+// The basin metric's weight of the scaled force (basinDistance, and the Newton runs' early exits).
+constexpr double kBasinForceWeight = 0.125;
 
 using clamped_internal::rotationVector;
 
@@ -80,7 +82,7 @@ Vec6 fromFloat(const std::array<float, 6>& f) {
 /// Distance of two scaled base wrenches for "the same basin": force / 8 and moment.
 double basinDistance(const Vec6& a, const Vec6& b) {
   Vec6 d = a - b;
-  d.head<3>() *= 0.125;
+  d.head<3>() *= kBasinForceWeight;
   return d.norm();
 }
 
@@ -877,7 +879,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   // A run that contracts onto a solution found before, or stalls, stops early (clamped_newton.h).
   clamped_internal::ColdStartGuard<6> guard;
   guard.known = &basins.found;
-  guard.weight << 0.125, 0.125, 0.125, 1.0, 1.0, 1.0;  // basinDistance
+  guard.weight.head<3>().setConstant(kBasinForceWeight);  // basinDistance
   auto tryStart = [&](const Vec6& x) {
     basins.tryStart(x, kBasinRadius, basinDistance, [&](Vec6* y) {
       ++res.starts;
