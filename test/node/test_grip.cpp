@@ -160,6 +160,14 @@ class GripTest : public ::testing::Test {
       for (const auto& s : d->status) diags_.push_back(s);
       cv_.notify_all();
     });
+    // Connected before the test acts: /diagnostics is not latched, so a WARN the node sends before this
+    // subscriber's connection is up is lost (the configuration is latched and would arrive anyway). Seen under
+    // ASan on CI: the taut pull's refusal reached the test, its WARN did not.
+    const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(30.0);
+    while ((config_sub_.getNumPublishers() == 0 || diag_sub_.getNumPublishers() == 0) && ros::WallTime::now() < end)
+      ros::WallDuration(0.02).sleep();
+    ASSERT_GT(diag_sub_.getNumPublishers(), 0u) << "not connected to the node's /diagnostics";
+    ASSERT_GT(config_sub_.getNumPublishers(), 0u) << "not connected to the node's configuration";
   }
   // The callbacks write this fixture's members, which are destroyed before the subscribers (declared first): stop
   // them here (shutdown() waits for a callback in flight). Without it, a /diagnostics message arriving while the
