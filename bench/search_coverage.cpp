@@ -2,13 +2,14 @@
 // independent multi-start of the shooting reference, on hard held-tip poses and dead loads of the steel rod;
 // and its cost. Writes a markdown report (docs/clamped.md quotes it):
 //   search_coverage [--starts 200] [--quick] [--random 200] [--everywhere 240] [--out docs/data]
-//                   [--recall-only] [--neighbours 512] [--max-starts 320] [--no-early-exits]
+//                   [--recall-only] [--neighbours 512] [--max-starts 320] [--no-early-exits] [--one-thread]
 // --random N: also N random stable equilibria of each kind (base wrenches drawn in the box, kept when STABLE), their
 // own tip pose / tip load solved: is the known equilibrium in the answer? And the cost of every query (median of 3:
 // the search alone, the solve with its search, the continuation alone as the same run's baseline).
 // --recall-only: only the --random rows (no reference, no cost table), with the search's budget set by --neighbours
 // (atlas samples looked at) and --max-starts (Newton runs, held tip): recall against budget; --no-early-exits: the
-// Newton runs without their early exits (ClampedSearchOptions::early_exits), the baseline of that change.
+// Newton runs without their early exits (ClampedSearchOptions::early_exits), the baseline of that change;
+// --one-thread: the search on the calling thread alone (ClampedSearchOptions::threads 1: the same equilibria).
 // --everywhere N: N random held tips in the ball |r| < 0.97 L (any orientation) and 96 hard dead pulls, each settled
 // by the node's rule: is every one answered, and stable?
 #include <algorithm>
@@ -97,7 +98,8 @@ void randomRecall(const Rod& rod, int n, bool held, const ClampedOptions& opt, s
   *md << "| random stable " << (held ? "held-tip" : "dead-load") << " equilibria (search: "
       << (held ? opt.search.neighbours : std::max(1, opt.search.neighbours / 8))
       << " samples, " << (held ? opt.search.max_starts : opt.search.max_starts_wrench) << " starts"
-      << (opt.search.early_exits ? "" : ", no early exits") << ") | " << tried
+      << (opt.search.early_exits ? "" : ", no early exits") << (opt.search.threads > 1 ? "" : ", one thread") << ") | "
+      << tried
       << " | " << hit << " ("
       << 100.0 * hit / std::max(1, tried) << " %) | " << times[times.size() / 2] * 1e3 << " | "
       << times[times.size() * 9 / 10] * 1e3 << " |\n";
@@ -199,11 +201,13 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--neighbours") && i + 1 < argc) recall_opt.search.neighbours = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--max-starts") && i + 1 < argc) recall_opt.search.max_starts = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--no-early-exits")) recall_opt.search.early_exits = false;
+    else if (!std::strcmp(argv[i], "--one-thread")) recall_opt.search.threads = 1;
     else {
       const bool help = !std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h");
       std::fprintf(help ? stdout : stderr,
                    "%susage: search_coverage [--starts 200] [--quick] [--random N] [--everywhere N] [--out DIR]\n"
                    "                       [--recall-only] [--neighbours 512] [--max-starts 320] [--no-early-exits]\n"
+                   "                       [--one-thread]\n"
                    "(each flag with a value needs it; the header of bench/search_coverage.cpp says what they do)\n",
                    help ? "" : ("unknown or incomplete option '" + std::string(argv[i]) + "'\n").c_str());
       return help ? 0 : 2;
@@ -255,12 +259,14 @@ int main(int argc, char** argv) {
     // service's call), the continuation alone (find_others false: the node's warm path, here cold) as the baseline.
     md << "\nCost per query (median of 3; load average " << loadAverage() << " on 2 shared cores):\n\n";
     md << "| target | search alone [ms] | solve with search [ms] | continuation alone [ms] | search / continuation "
-          "| search without early exits [ms] | with / without |\n";
-    md << "|---|---|---|---|---|---|---|\n";
+          "| search without early exits [ms] | with / without | search on one thread [ms] | two threads / one |\n";
+    md << "|---|---|---|---|---|---|---|---|---|\n";
     ClampedOptions none;
     none.find_others = false;
     ClampedSearchOptions no_exits;  // the baseline of the Newton runs' early exits (clamped.h), same run
     no_exits.early_exits = false;
+    ClampedSearchOptions one_thread;  // the baseline of the two threads (ClampedSearchOptions::threads), same run
+    one_thread.threads = 1;
     for (const Target& t : targets) {
       const double A = rod.stiffness.A, L = rod.length;
       const Vec3 F = t.force * (A / (L * L)), M = t.torque * (A / L);
@@ -271,8 +277,11 @@ int main(int argc, char** argv) {
           median(3, [&] { t.held ? solveClampedPose(rod, tip, none) : solveClampedWrench(rod, F, M, none); });
       const double tn = median(
           3, [&] { t.held ? searchClampedPose(rod, tip, no_exits) : searchClampedWrench(rod, F, M, no_exits); });
+      const double t1 = median(
+          3, [&] { t.held ? searchClampedPose(rod, tip, one_thread) : searchClampedWrench(rod, F, M, one_thread); });
       md << "| " << (t.held ? "pose " : "load ") << t.name << " | " << ts * 1e3 << " | " << tf * 1e3 << " | "
-         << tc * 1e3 << " | " << ts / tc << " | " << tn * 1e3 << " | " << ts / tn << " |\n";
+         << tc * 1e3 << " | " << ts / tc << " | " << tn * 1e3 << " | " << ts / tn << " | " << t1 * 1e3 << " | "
+         << ts / t1 << " |\n";
     }
   }
   if (random > 0) {

@@ -227,6 +227,39 @@ TEST(ClampedSearch, EarlyExitsLoseNoStableEquilibrium) {
   EXPECT_LT(evals_on, evals_off);
 }
 
+TEST(ClampedSearch, TwoThreadsGiveTheSameEquilibriaAsOne) {
+  // The Newton runs from the atlas's starts go in batches on two threads (ClampedSearchOptions::threads): the same
+  // runs, the same equilibria in the same order, bit for bit, and the same chart evaluations as on one thread, on
+  // hard poses (one near the axis: its circle starts follow the batches) and dead loads.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  ClampedSearchOptions one;
+  one.threads = 1;
+  const ClampedSearchOptions two;
+  ASSERT_EQ(two.threads, 2);
+  std::vector<search_reference::Target> targets;
+  for (int i : {0, 4, 11}) targets.push_back(search_reference::hardPoses()[i]);
+  for (int i : {0, 6}) targets.push_back(search_reference::hardLoads()[i]);
+  int equilibria = 0;
+  for (const search_reference::Target& t : targets) {
+    SCOPED_TRACE(t.name);
+    const Pose tip{t.tip.position * L, t.tip.orientation};
+    const Vec3 F = t.force * (A / (L * L)), M = t.torque * (A / L);
+    auto search = [&](const ClampedSearchOptions& o) {
+      return t.held ? searchClampedPose(rod, tip, o) : searchClampedWrench(rod, F, M, o);
+    };
+    const ClampedSearchResult a = search(one), b = search(two);
+    EXPECT_EQ(a.starts, b.starts);
+    EXPECT_EQ(a.evaluations, b.evaluations);
+    ASSERT_EQ(a.equilibria.size(), b.equilibria.size());
+    for (std::size_t k = 0; k < a.equilibria.size(); ++k) {
+      EXPECT_EQ(scaledWrench(rod, a.equilibria[k]), scaledWrench(rod, b.equilibria[k])) << "equilibrium " << k;
+      ++equilibria;
+    }
+  }
+  EXPECT_GE(equilibria, 10);  // the targets have equilibria (else the test says nothing)
+}
+
 TEST(ClampedSearch, DeadLoadContainsEveryStableEquilibriumOfTheReference) {
   // The dead loads: axial compression past the Euler load with a lateral bias 1e-3 A/L^2 along a 3-D
   // direction (the buckled cantilever), and a 3-D load.

@@ -258,6 +258,9 @@ struct ClampedSearchOptions {
   /// A Newton run stops early where it contracts onto a solution already found or stalls (src/core/equilibria/
   /// clamped_newton.h): 0.75 of the held-tip query's time, the same equilibria found (docs/clamped.md §7).
   bool early_exits = true;
+  /// Threads of the Newton runs from the atlas's starts: 2 runs them in batches of 8 on the calling thread and a
+  /// helper, 1 on the calling thread alone; the same equilibria either way (clamped_search.cpp, Basins::tryBatched).
+  int threads = 2;
   /// When the atlas's starts give no STABLE equilibrium (held tip closer than L, or a dead load): the stable
   /// equilibria of neighbouring targets continued to this one (clamped_search.h). False inside that fallback.
   bool neighbour_fallback = true;

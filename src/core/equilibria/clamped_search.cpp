@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "clamped_newton.h"
+#include "worker_pair.h"
 #include "helix_rod/geometry/kd_tree.h"
 #include "helix_rod/stability/clamped_stability.h"
 #include "helix_rod/util.h"
@@ -48,6 +49,8 @@ constexpr double kBasinRadius = 0.75;
 constexpr double kWrenchBasinRadius = 0.3;
 // The basin metric's weight of the scaled force (basinDistance, and the Newton runs' early exits).
 constexpr double kBasinForceWeight = 0.125;
+// Newton runs per batch of the search's two threads (Basins::tryBatched).
+constexpr int kSearchBatch = 8;
 
 using clamped_internal::rotationVector;
 
@@ -150,17 +153,6 @@ template <int N>
 struct Basins {
   using Vec = Eigen::Matrix<double, N, 1>;
   std::vector<Vec> starts, found;
-  /// Newton (@p solve, in place) from x unless x lies within @p radius (@p dist) of an earlier start or solution (the
-  /// same basin); a converged solution distinct (1e-6, scaled) from those found is kept.
-  template <class Dist, class Solve>
-  void tryStart(Vec x, double radius, Dist dist, Solve solve) {
-    for (const Vec& s : starts)
-      if (dist(s, x) < radius) return;
-    for (const Vec& s : found)
-      if (dist(s, x) < radius) return;
-    starts.push_back(x);
-    if (solve(&x) && !known(x)) found.push_back(x);
-  }
   /// Newton from @p x, the exact image of a solution under a symmetry of the target: it converges at once, so only a
   /// solution already there skips it (an earlier start nearby may have gone elsewhere).
   template <class Solve>
@@ -176,6 +168,45 @@ struct Basins {
       if ((s - x).template lpNorm<Eigen::Infinity>() <= 1e-6 * sc) return true;
     }
     return false;
+  }
+  /// Newton from candidate starts in batches of kSearchBatch on two threads (@p workers): a batch takes the next
+  /// candidates (@p next(&x), false when there are none) that lie in no basin (within @p radius, @p dist) of an
+  /// earlier start or of a solution known when the batch begins, runs Newton from them in parallel (@p solve(&x,
+  /// &evals), each run with the solutions known at the batch's start for its early exits), and keeps the distinct
+  /// solutions in candidate order. At most @p budget runs in all (counted in *runs). The results are the same
+  /// whatever the threads' timing, and with one thread; against one run after another, a run does not see the
+  /// solutions of the runs of its own batch (measured: the same recall, 0.5 % more chart evaluations).
+  template <class Dist, class Next, class Solve>
+  void tryBatched(double radius, Dist dist, Next next, int budget, int* runs, long* evals, detail::WorkerPair* workers,
+                  Solve solve) {
+    std::vector<Vec> batch;
+    std::vector<char> ok;
+    std::vector<long> used;
+    Vec x;
+    bool more = true;
+    while (more && *runs < budget) {
+      batch.clear();
+      while (static_cast<int>(batch.size()) < kSearchBatch && *runs + static_cast<int>(batch.size()) < budget &&
+             (more = next(&x))) {
+        auto near = [&](const std::vector<Vec>& v) {
+          for (const Vec& s : v)
+            if (dist(s, x) < radius) return true;
+          return false;
+        };
+        if (near(starts) || near(found)) continue;
+        starts.push_back(x);
+        batch.push_back(x);
+      }
+      if (batch.empty()) break;
+      ok.assign(batch.size(), 0);
+      used.assign(batch.size(), 0);
+      workers->run(batch.size(), [&](std::size_t i) { ok[i] = solve(&batch[i], &used[i]) ? 1 : 0; });
+      for (std::size_t i = 0; i < batch.size(); ++i) {
+        ++*runs;
+        *evals += used[i];
+        if (ok[i] && !known(batch[i])) found.push_back(batch[i]);
+      }
+    }
   }
 };
 
@@ -729,6 +760,22 @@ void addDistinct(const Rod& rod, ClampedEquilibrium e, ClampedSearchResult* res)
   res->equilibria.push_back(std::move(e));
 }
 
+/// What one probe of a fallback reached: the equilibria continued to the target, and its cost.
+struct FallbackReach {
+  std::vector<ClampedEquilibrium> equilibria;
+  long evaluations = 0;
+  int starts = 0;
+};
+
+/// The probes' equilibria into *res in probe order (the distinct ones), and their cost.
+void mergeFallback(const Rod& rod, std::vector<FallbackReach>* reached, ClampedSearchResult* res) {
+  for (FallbackReach& r : *reached) {
+    res->evaluations += r.evaluations;
+    res->starts += r.starts;
+    for (ClampedEquilibrium& e : r.equilibria) addDistinct(rod, std::move(e), res);
+  }
+}
+
 /// The continuations of a fallback (neighbourPoses, neighbourLoads): no search of their own but where one leaves a
 /// circle, and that one (co.search, also the fallback's searches at the neighbouring targets) without the fallback;
 /// central differences where the chart has no exact derivative (stiff rods, clamped.h).
@@ -756,21 +803,26 @@ ClampedOptions fallbackContinuation(const ClampedSearchOptions& opt) {
 /// x) moved by 0.05 L along y, and of the four beside it the one along +y (the others are its turns about x).
 void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptions& opt, ClampedSearchResult* res) {
   const double L = rod.length;
-  const ClampedOptions co = fallbackContinuation(opt);
-  const ClampedSearchOptions& inner = co.search;
   const bool symmetric = axisymmetricTarget(target);
   std::vector<Vec3> probes = {0.75 * target.position, 0.5 * target.position, 0.25 * target.position};
   for (int axis = 0; axis < 3; ++axis)
     for (double sign : {1.0, -1.0})
       if (!symmetric || axis == 0 || (axis == 1 && sign > 0.0))
         probes.push_back(target.position + sign * 0.2 * L * Vec3::Unit(axis));
-  for (Vec3 p : probes) {
+  // The probes are independent: two at a time (each one's searches on one thread), merged in probe order.
+  ClampedOptions co = fallbackContinuation(opt);
+  if (opt.threads > 1) co.search.threads = 1;
+  std::vector<FallbackReach> reached(probes.size());
+  detail::WorkerPair workers(opt.threads > 1);
+  workers.run(probes.size(), [&](std::size_t i) {
+    FallbackReach& out = reached[i];
+    Vec3 p = probes[i];
     if (p.norm() > 0.85 * L) p *= 0.85 * L / p.norm();
     // Not from a symmetric pose (circles of equilibria: a continuation leaving one searches at every leg): beside it.
     if (axisymmetricTarget(Pose{p, target.orientation})) p.y() += 0.05 * L;
-    const ClampedSearchResult near = searchClampedPose(rod, Pose{p, target.orientation}, inner);
-    res->evaluations += near.evaluations;
-    res->starts += near.starts;
+    const ClampedSearchResult near = searchClampedPose(rod, Pose{p, target.orientation}, co.search);
+    out.evaluations += near.evaluations;
+    out.starts += near.starts;
     // In legs of at most 0.01 L (one long continuation gives up where short ones get through).
     const int legs = std::min(80, std::max(1, static_cast<int>(std::ceil((target.position - p).norm() / (0.01 * L)))));
     for (const ClampedEquilibrium& e : near.equilibria) {
@@ -780,7 +832,7 @@ void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptio
       for (int k = 1; k <= legs && ok; ++k) {
         const Pose leg{p + (target.position - p) * (double(k) / legs), target.orientation};
         const ClampedSolution s = continueClampedPose(rod, cur, k == legs ? target : leg, co);
-        res->evaluations += s.evaluations;
+        out.evaluations += s.evaluations;
         ok = s.ok();
         if (ok) cur = s.selected;
       }
@@ -788,25 +840,31 @@ void neighbourPoses(const Rod& rod, const Pose& target, const ClampedSearchOptio
         // A member of one of the target's circles: the gauge fixed as the search's own solutions have it.
         Vec6 x;
         x << cur.base_force * (L * L / rod.stiffness.A), cur.base_moment * (L / rod.stiffness.A);
-        ok = clamped_internal::newtonPose(rod, target, true, &x, opt.max_iterations, &res->evaluations);
-        if (ok) cur = clamped_internal::poseEquilibrium(rod, target, true, x, &res->evaluations);
+        ok = clamped_internal::newtonPose(rod, target, true, &x, opt.max_iterations, &out.evaluations);
+        if (ok) cur = clamped_internal::poseEquilibrium(rod, target, true, x, &out.evaluations);
         ok = ok && cur.ok();
       }
-      if (ok) addDistinct(rod, cur, res);
+      if (ok) out.equilibria.push_back(std::move(cur));
     }
-  }
+  });
+  mergeFallback(rod, &reached, res);
 }
 
 /// The fallback of searchClampedWrench: the stable equilibria under the load scaled by 3/4, 1/2 and 1/4 (the same
 /// direction, where fewer equilibria compete), each continued to the load in four legs.
 void neighbourLoads(const Rod& rod, const Vec3& force, const Vec3& torque, const ClampedSearchOptions& opt,
                     ClampedSearchResult* res) {
-  const ClampedOptions co = fallbackContinuation(opt);
-  const ClampedSearchOptions& inner = co.search;
-  for (double f : {0.75, 0.5, 0.25}) {
-    const ClampedSearchResult near = searchClampedWrench(rod, f * force, f * torque, inner);
-    res->evaluations += near.evaluations;
-    res->starts += near.starts;
+  ClampedOptions co = fallbackContinuation(opt);
+  if (opt.threads > 1) co.search.threads = 1;
+  const double scales[] = {0.75, 0.5, 0.25};
+  std::vector<FallbackReach> reached(3);
+  detail::WorkerPair workers(opt.threads > 1);
+  workers.run(3, [&](std::size_t i) {
+    FallbackReach& out = reached[i];
+    const double f = scales[i];
+    const ClampedSearchResult near = searchClampedWrench(rod, f * force, f * torque, co.search);
+    out.evaluations += near.evaluations;
+    out.starts += near.starts;
     for (const ClampedEquilibrium& e : near.equilibria) {
       if (clampedStability(rod, e, StabilityBoundary::CANTILEVER).stability != Stability::STABLE) continue;
       ClampedEquilibrium cur = e;
@@ -814,13 +872,14 @@ void neighbourLoads(const Rod& rod, const Vec3& force, const Vec3& torque, const
       for (int k = 1; k <= 4 && ok; ++k) {  // in four legs
         const double g = f + (1.0 - f) * k / 4.0;
         const ClampedSolution s = continueClampedWrench(rod, cur, g * force, g * torque, co);
-        res->evaluations += s.evaluations;
+        out.evaluations += s.evaluations;
         ok = s.ok();
         if (ok) cur = s.selected;
       }
-      if (ok) addDistinct(rod, cur, res);
+      if (ok) out.equilibria.push_back(std::move(cur));
     }
-  }
+  });
+  mergeFallback(rod, &reached, res);
 }
 
 }  // namespace
@@ -880,17 +939,27 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   clamped_internal::ColdStartGuard<6> guard;
   guard.known = &basins.found;
   guard.weight.head<3>().setConstant(kBasinForceWeight);  // basinDistance
-  auto tryStart = [&](const Vec6& x) {
-    basins.tryStart(x, kBasinRadius, basinDistance, [&](Vec6* y) {
-      ++res.starts;
-      return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, &res.evaluations,
-                                          opt.early_exits ? &guard : nullptr);
-    });
+  // Newton from candidate starts (next(&x), false when none are left), at most `budget` runs, in batches on two
+  // threads (Basins::tryBatched).
+  detail::WorkerPair workers(opt.threads > 1);
+  auto runStarts = [&](auto next, int budget) {
+    basins.tryBatched(kBasinRadius, basinDistance, next, budget, &res.starts, &res.evaluations, &workers,
+                      [&](Vec6* y, long* used) {
+                        return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, used,
+                                                            opt.early_exits ? &guard : nullptr);
+                      });
   };
   const std::vector<Vec6>& found = basins.found;
-  for (const auto& v : nn) {
-    if (res.starts >= opt.max_starts) break;
-    tryStart(turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]));
+  {
+    std::size_t i = 0;
+    runStarts(
+        [&](Vec6* x) {
+          if (i >= nn.size()) return false;
+          const auto& v = nn[i++];
+          *x = turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]);
+          return true;
+        },
+        opt.max_starts);
   }
   // Symmetries of the target map its solutions to solutions: mirror images (a plane through x that leaves the
   // target in place), and, for a target nearly on the axis with a nearly pure twist, quarter turns about x (the
@@ -907,14 +976,23 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
     const ClampedSearchResult rs = searchClampedPose(rod, sym, opt);
     res.evaluations += rs.evaluations;
     const double A = rod.stiffness.A;
+    std::vector<Vec6> circle;
     for (const ClampedEquilibrium& e : rs.equilibria) {
       Vec6 xc;
       xc << e.base_force * (L * L / A), e.base_moment * (L / A);
       for (const Vec6& x : circleStarts<6>(
                xc, [&](const Vec6& y, Vec6* R) { return poseResidualAt(rod, target, y, R); },
                [](const Vec6& y, double t) { return turned(y, t); }))
-        tryStart(x);
+        circle.push_back(x);
     }
+    std::size_t i = 0;
+    runStarts(
+        [&](Vec6* x) {
+          if (i >= circle.size()) return false;
+          *x = circle[i++];
+          return true;
+        },
+        std::numeric_limits<int>::max());
   }
   for (std::size_t k = 0; k < found.size() && k < 160; ++k) {
     const Vec6 x = found[k];
@@ -957,23 +1035,31 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   Basins<3> basins;
   clamped_internal::ColdStartGuard<3> guard;  // as the held tip's
   guard.known = &basins.found;
-  auto tryStart = [&](const Vec3& x) {
-    basins.tryStart(x, kWrenchBasinRadius, [](const Vec3& p, const Vec3& q) { return (p - q).norm(); },
-                    [&](Vec3* y) {
-                      ++res.starts;
-                      return clamped_internal::newtonWrench(rod, force, torque, res.symmetric, y, opt.max_iterations,
-                                                            &res.evaluations, opt.early_exits ? &guard : nullptr);
-                    });
+  detail::WorkerPair workers(opt.threads > 1);
+  auto runStarts = [&](auto next, int budget) {
+    basins.tryBatched(kWrenchBasinRadius, [](const Vec3& p, const Vec3& q) { return (p - q).norm(); }, next, budget,
+                      &res.starts, &res.evaluations, &workers, [&](Vec3* y, long* used) {
+                        return clamped_internal::newtonWrench(rod, force, torque, res.symmetric, y,
+                                                              opt.max_iterations, used,
+                                                              opt.early_exits ? &guard : nullptr);
+                      });
   };
   const std::vector<Vec3>& found = basins.found;
-  for (const auto& v : nn) {
-    if (res.starts >= opt.max_starts_wrench) break;
-    const Sample& smp = atlas->dead[v.second];
-    const double turn_by = a - atlas->dead_angle[g][v.second];
-    const Vec6 s6 = turned(fromFloat(smp.x), turn_by);
-    Vec3 t(smp.t[0], smp.t[1], smp.t[2]);
-    turn(turn_by, &t[1], &t[2]);
-    tryStart(consistentStart(F, M, t, s6.tail<3>()));
+  {
+    std::size_t i = 0;
+    runStarts(
+        [&](Vec3* x) {
+          if (i >= nn.size()) return false;
+          const std::size_t k = nn[i++].second;
+          const Sample& smp = atlas->dead[k];
+          const double turn_by = a - atlas->dead_angle[g][k];
+          const Vec6 s6 = turned(fromFloat(smp.x), turn_by);
+          Vec3 t(smp.t[0], smp.t[1], smp.t[2]);
+          turn(turn_by, &t[1], &t[2]);
+          *x = consistentStart(F, M, t, s6.tail<3>());
+          return true;
+        },
+        opt.max_starts_wrench);
   }
   // Symmetries of the load: mirror images (a plane through x that leaves F and the pseudo-vector M in place) and,
   // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
@@ -984,6 +1070,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
     const Vec3 Fs(force.x(), 0.0, 0.0), Ms(torque.x(), 0.0, 0.0);
     const ClampedSearchResult rs = searchClampedWrench(rod, Fs, Ms, opt);
     res.evaluations += rs.evaluations;
+    std::vector<Vec3> circle;
     for (const ClampedEquilibrium& e : rs.equilibria) {
       const Vec3 xc = e.base_moment * (L / A);
       for (const Vec3& x : circleStarts<3>(
@@ -993,8 +1080,16 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
                  turn(t, &z[1], &z[2]);
                  return z;
                }))
-        tryStart(x);
+        circle.push_back(x);
     }
+    std::size_t i = 0;
+    runStarts(
+        [&](Vec3* x) {
+          if (i >= circle.size()) return false;
+          *x = circle[i++];
+          return true;
+        },
+        std::numeric_limits<int>::max());
   }
   for (std::size_t k = 0; k < found.size() && k < 160; ++k) {
     Vec6 y;
