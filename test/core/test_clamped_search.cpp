@@ -31,6 +31,13 @@ Eigen::Matrix<double, 6, 1> scaledWrench(const Rod& rod, const ClampedEquilibriu
   return x;
 }
 
+/// The search at target @p t (scaled, search_reference.h) with options @p o.
+ClampedSearchResult searchTarget(const Rod& rod, const search_reference::Target& t, const ClampedSearchOptions& o) {
+  const double A = rod.stiffness.A, L = rod.length;
+  return t.held ? searchClampedPose(rod, Pose{t.tip.position * L, t.tip.orientation}, o)
+                : searchClampedWrench(rod, t.force * (A / (L * L)), t.torque * (A / L), o);
+}
+
 /// The discrete Hessian (N = 48, held at both ends) of the equilibrium with base wrench (@p n, @p m0), set up from
 /// the integrated Cosserat state (no chart); ok false and the reason in message when it cannot be formed.
 DiscreteHessian heldDiscreteHessian(const Rod& rod, const Vec3& n, const Vec3& m0) {
@@ -204,12 +211,7 @@ TEST(ClampedSearch, EarlyExitsLoseNoStableEquilibrium) {
   }
   for (const search_reference::Target& t : targets) {
     SCOPED_TRACE(t.name);
-    const Pose tip{t.tip.position * L, t.tip.orientation};
-    const Vec3 F = t.force * (A / (L * L)), M = t.torque * (A / L);
-    auto search = [&](const ClampedSearchOptions& o) {
-      return t.held ? searchClampedPose(rod, tip, o) : searchClampedWrench(rod, F, M, o);
-    };
-    const ClampedSearchResult a = search(on), b = search(off);
+    const ClampedSearchResult a = searchTarget(rod, t, on), b = searchTarget(rod, t, off);
     evals_on += a.evaluations;
     evals_off += b.evaluations;
     const StabilityBoundary bd = clampedBoundary(t.held);
@@ -232,7 +234,6 @@ TEST(ClampedSearch, TwoThreadsGiveTheSameEquilibriaAsOne) {
   // runs, the same equilibria in the same order, bit for bit, and the same chart evaluations as on one thread, on
   // hard poses (one near the axis: its circle starts follow the batches) and dead loads.
   const Rod rod = steelRod();
-  const double A = rod.stiffness.A, L = rod.length;
   ClampedSearchOptions one;
   one.threads = 1;
   const ClampedSearchOptions two;
@@ -243,12 +244,7 @@ TEST(ClampedSearch, TwoThreadsGiveTheSameEquilibriaAsOne) {
   int equilibria = 0;
   for (const search_reference::Target& t : targets) {
     SCOPED_TRACE(t.name);
-    const Pose tip{t.tip.position * L, t.tip.orientation};
-    const Vec3 F = t.force * (A / (L * L)), M = t.torque * (A / L);
-    auto search = [&](const ClampedSearchOptions& o) {
-      return t.held ? searchClampedPose(rod, tip, o) : searchClampedWrench(rod, F, M, o);
-    };
-    const ClampedSearchResult a = search(one), b = search(two);
+    const ClampedSearchResult a = searchTarget(rod, t, one), b = searchTarget(rod, t, two);
     EXPECT_EQ(a.starts, b.starts);
     EXPECT_EQ(a.evaluations, b.evaluations);
     ASSERT_EQ(a.equilibria.size(), b.equilibria.size());

@@ -210,6 +210,16 @@ struct Basins {
   }
 };
 
+/// The candidates of Basins::tryBatched from a list, in its order.
+template <class Vec>
+auto fromList(const std::vector<Vec>& list) {
+  return [&list, i = std::size_t(0)](Vec* x) mutable {
+    if (i >= list.size()) return false;
+    *x = list[i++];
+    return true;
+  };
+}
+
 /// Below this (|r_yz|/L and |q_yz|; dead load: the lateral parts) a target counts as beside a symmetric one.
 constexpr double kNearAxis = 0.05;
 
@@ -985,14 +995,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
                [](const Vec6& y, double t) { return turned(y, t); }))
         circle.push_back(x);
     }
-    std::size_t i = 0;
-    runStarts(
-        [&](Vec6* x) {
-          if (i >= circle.size()) return false;
-          *x = circle[i++];
-          return true;
-        },
-        std::numeric_limits<int>::max());
+    runStarts(fromList(circle), std::numeric_limits<int>::max());
   }
   for (std::size_t k = 0; k < found.size() && k < 160; ++k) {
     const Vec6 x = found[k];
@@ -1082,14 +1085,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
                }))
         circle.push_back(x);
     }
-    std::size_t i = 0;
-    runStarts(
-        [&](Vec3* x) {
-          if (i >= circle.size()) return false;
-          *x = circle[i++];
-          return true;
-        },
-        std::numeric_limits<int>::max());
+    runStarts(fromList(circle), std::numeric_limits<int>::max());
   }
   for (std::size_t k = 0; k < found.size() && k < 160; ++k) {
     Vec6 y;
