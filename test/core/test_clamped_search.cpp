@@ -653,6 +653,30 @@ TEST(ClampedSearch, AContinuationThatStallsIsNotCalledAFold) {
               H.eigenvalues(0) / H.eigenvalues(H.eigenvalues.size() - 1));
 }
 
+TEST(ClampedSearch, ASnapNeverGainsEnergy) {
+  // The rod pulled in from the straight pose towards (0.1, 0.1, 0.1) L (the end's orientation kept), 0.2 % of the
+  // way: the first buckled shape, on a circle of equilibria broken only by the tiny lateral offset (margins ~1e-8).
+  // The continuation from the straight pose stops at 93 % of that path, where its branch on the near-circle folds
+  // (E = 0.0208 J). At that pose the search finds the near-circle's unstable members but not its stable ones, and
+  // stable equilibria of other families from 4.78 J up; the snap took the nearest of those in base wrench, 4.78 J,
+  // an impossible jump up in energy (a snap at a fixed tip pose releases energy). Now a landing place at the same
+  // pose lies below the start in energy, and the settle lands on the low family at the target (E ~ 0.022 J).
+  const Rod rod = steelRod();
+  const double L = rod.length, f = 0.002;
+  const Pose tip{((1.0 - f) * Vec3(1.0, 0.0, 0.0) + f * Vec3(0.1, 0.1, 0.1)) * L, Quat::Identity()};
+  ClampedOptions opt;
+  opt.find_others = false;
+  ClampedSolution sol = solveClampedPose(rod, tip, opt);
+  ASSERT_FALSE(sol.ok()) << "the continuation now gets through: this test needs another pose";
+  ASSERT_TRUE(sol.last.ok()) << sol.message;
+  const double start_energy = sol.last.energy;
+  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
+  std::printf("[ search   ] snap from E = %.6g J near the straight pose: %s\n", start_energy, s.note.c_str());
+  ASSERT_TRUE(sol.selected.ok()) << s.note;
+  EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
+  EXPECT_LT(sol.selected.energy, 0.1) << "landed on a family 200 times higher in energy: " << s.note;
+}
+
 /// The held discrete rod (N segments, no chart, no shooting) between the base and @p tip, started from chart @p c
 /// sampled at its nodes with the chart's force and twist, solved by its own Newton: ok, its force, energy, Hessian.
 struct DiscreteCheck {

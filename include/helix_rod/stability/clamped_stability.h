@@ -101,14 +101,16 @@ struct SnapResult {
  * its axis, is still reached; step capped at max(1, |x|/4) in the scaled unknowns, backtracking on |R|, at most 100
  * iterations, |R| <= 1e-11). The
  * result is kept when it differs from the start (scaled unknowns by more than 1e-4 max(1, |x0|)) and its verdict
- * is STABLE. The first amplitude that gives one wins (of its two signs, the lower total potential: elastic energy,
+ * is STABLE and below the start in total potential (a snap at a fixed load or tip pose releases energy; 1e-9 A/L of
+ * slack for the members of a nearly neutral circle). The first amplitude that gives one wins (of its two signs, the lower total potential: elastic energy,
  * minus F . r(L) for a cantilever; the tip moment's work is left out, it has no global potential). A small amplitude
  * typically leads back to the start (inside its basin), larger ones over the saddle. Not dynamics: which stable
  * equilibrium a real rod reaches after the snap depends on its inertia and damping; this one is the nearest along
  * the mode. When the re-solves reach only unstable equilibria (a start of Morse index >= 2), the one of lowest
  * potential below the start's is snapped from in turn (at most 3 snaps: down the energy landscape). When nothing
  * stable is reached along the mode (or there is no mode), the stable equilibrium nearest in base wrench (scaled)
- * among those the search (clamped_search.h) finds at the start's own load / tip pose (amplitude = that distance).
+ * among those below the start in potential that the search (clamped_search.h) finds at the start's own load / tip
+ * pose (amplitude = that distance).
  * ok = false with the reason when neither gives a stable equilibrium, or the input is not usable (start not an
  * equilibrium). The caller continues from the result to its target load (clamped.h).
  */

@@ -39,6 +39,19 @@ double totalPotential(const ClampedEquilibrium& e, StabilityBoundary boundary) {
   return boundary == StabilityBoundary::CANTILEVER ? e.energy - e.base_force.dot(e.tip_pose.position) : e.energy;
 }
 
+/// A snap at a fixed tip pose or load releases energy: its landing place has a total potential (elastic energy, minus
+/// F . r(L) for a cantilever) below the start's, to this fraction of the rod's energy scale A/L (the members of a
+/// nearly neutral circle of equilibria differ by ~1e-9 of it).
+constexpr double kSnapPotentialSlack = 1e-9;
+
+/// True when @p e lies below @p start's total potential (kSnapPotentialSlack): a place a snap from @p start at the same
+/// tip pose or load can land.
+bool belowInPotential(const Rod& rod, const ClampedEquilibrium& e, const ClampedEquilibrium& start,
+                      StabilityBoundary boundary) {
+  return totalPotential(e, boundary) <=
+         totalPotential(start, boundary) + kSnapPotentialSlack * rod.stiffness.A / rod.length;
+}
+
 /// Cantilever: the unit (scaled) direction dm(0) L/A whose chart rotation field fits the mode's.
 bool cantileverDirection(const Rod& rod, const ClampedEquilibrium& start, const CriticalMode& mode, Vec3* dir,
                          std::string* why) {
@@ -372,6 +385,7 @@ SnapResult snapOnce(const Rod& rod, const ClampedEquilibrium& start, StabilityBo
         }
         continue;
       }
+      if (!belowInPotential(rod, e, start, boundary)) continue;  // a snap releases energy
       if (pot < best_pot) {
         have = true;
         best = e;
@@ -438,8 +452,10 @@ Candidates searchAt(const Rod& rod, bool held, const Pose& tip, const Vec3& forc
   return c;
 }
 
-/// Index of the STABLE candidate nearest in base wrench to @p from (-1: none).
-int nearestStable(const Rod& rod, const Candidates& c, const ClampedEquilibrium& from) {
+/// Index of the STABLE candidate nearest in base wrench to @p from (-1: none); @p same_target: @p from is at the
+/// candidates' own tip pose or load, so only those below it in potential (belowInPotential) are landing places.
+int nearestStable(const Rod& rod, const Candidates& c, const ClampedEquilibrium& from, bool same_target = false,
+                  StabilityBoundary boundary = StabilityBoundary::BOTH_CLAMPED) {
   int best = -1;
   double bd = std::numeric_limits<double>::infinity();
   const double A = rod.stiffness.A, L = rod.length;
@@ -447,6 +463,7 @@ int nearestStable(const Rod& rod, const Candidates& c, const ClampedEquilibrium&
       kSelfDistance * (1.0 + std::hypot(from.base_force.norm() * (L * L / A), from.base_moment.norm() * (L / A)));
   for (std::size_t i = 0; i < c.equilibria.size(); ++i) {
     if (c.verdicts[i].stability != Stability::STABLE) continue;
+    if (same_target && !belowInPotential(rod, c.equilibria[i], from, boundary)) continue;
     const double d = wrenchDistance(rod, c.equilibria[i], from);
     // Never @p from itself: at a fold the search at its pose converges (slowly, the Jacobian singular) to the fold's
     // own equilibrium, neutral, whose verdict rounding may read as stable.
@@ -499,10 +516,11 @@ SnapResult snapClamped(const Rod& rod, const ClampedEquilibrium& start, Stabilit
   sopt.mode_samples = 0;
   const bool held = boundary == StabilityBoundary::BOTH_CLAMPED;
   const Candidates c = searchAt(rod, held, start.tip_pose, start.base_force, start.tip_moment, sopt, opt.search);
-  const int k = nearestStable(rod, c, start);
+  const int k = nearestStable(rod, c, start, true, boundary);
   if (k < 0) {
     r.message += "; a search at the same " + std::string(held ? "tip pose" : "load") + " found " +
-                 std::to_string(c.equilibria.size()) + " equilibria, none stable";
+                 std::to_string(c.equilibria.size()) + " equilibria, none stable below the start's " +
+                 (held ? "elastic energy" : "potential");
     return r;
   }
   const std::string along = r.message;
