@@ -102,7 +102,8 @@ struct SnapResult {
  * iterations, |R| <= 1e-11). The
  * result is kept when it differs from the start (scaled unknowns by more than 1e-4 max(1, |x0|)) and its verdict
  * is STABLE and below the start in total potential (a snap at a fixed load or tip pose releases energy; 1e-9 A/L of
- * slack for the members of a nearly neutral circle). The first amplitude that gives one wins (of its two signs, the lower total potential: elastic energy,
+ * slack for the members of a nearly neutral circle; not applied to a cantilever with a tip moment, whose work has no
+ * global potential). The first amplitude that gives one wins (of its two signs, the lower total potential: elastic energy,
  * minus F . r(L) for a cantilever; the tip moment's work is left out, it has no global potential). A small amplitude
  * typically leads back to the start (inside its basin), larger ones over the saddle. Not dynamics: which stable
  * equilibrium a real rod reaches after the snap depends on its inertia and damping; this one is the nearest along

@@ -45,11 +45,13 @@ double totalPotential(const ClampedEquilibrium& e, StabilityBoundary boundary) {
 constexpr double kSnapPotentialSlack = 1e-9;
 
 /// True when @p e lies below @p start's total potential (kSnapPotentialSlack): a place a snap from @p start at the same
-/// tip pose or load can land.
+/// tip pose or load can land. Not decided (true) for a cantilever with a tip moment: totalPotential leaves out the
+/// moment's work, which has no global potential.
 bool belowInPotential(const Rod& rod, const ClampedEquilibrium& e, const ClampedEquilibrium& start,
                       StabilityBoundary boundary) {
-  return totalPotential(e, boundary) <=
-         totalPotential(start, boundary) + kSnapPotentialSlack * rod.stiffness.A / rod.length;
+  const double A = rod.stiffness.A, L = rod.length;
+  if (boundary == StabilityBoundary::CANTILEVER && start.tip_moment.norm() * L / A > 1e-12) return true;
+  return totalPotential(e, boundary) <= totalPotential(start, boundary) + kSnapPotentialSlack * A / L;
 }
 
 /// Cantilever: the unit (scaled) direction dm(0) L/A whose chart rotation field fits the mode's.
