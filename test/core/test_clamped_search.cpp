@@ -677,6 +677,83 @@ TEST(ClampedSearch, ASnapNeverGainsEnergy) {
   EXPECT_LT(sol.selected.energy, 0.1) << "landed on a family 200 times higher in energy: " << s.note;
 }
 
+TEST(ClampedSearch, BesideASymmetricPoseTheLeastEnergyIsAStableMemberOfItsCircle) {
+  // Tip poses a tiny lateral offset (1.9e-4 to 1e-2 L) from the base's axis, the end's orientation the base's: each
+  // equilibrium of the symmetric pose on the axis, a circle of them turned about x, is broken into a few members
+  // (two stable, two unstable, margins +-1e-8 to 3e-5). The rod's energy has a minimiser among the equilibria (a tip
+  // closer than L), so the complete set's equilibrium of least energy is not unstable. The search missed the stable
+  // members of the lowest circle on all five: its starts on the circle skipped as inside an earlier start's basin
+  // (an atlas start nearby that had gone elsewhere), and a start between two samples of the circle taken on their
+  // chord, off the valley of the residual, from which Newton fails. The least-energy member is checked against the
+  // shooting reference (it polishes to the same base wrench) and its verdict along the integrated state.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  for (const Vec3& r_over_L : {Vec3(0.5, 1.9e-4, 0.0), Vec3(0.9983, 1.9e-4, 1.9e-4),
+                               Vec3(0.98, 1.9e-4 * std::cos(0.7), 1.9e-4 * std::sin(0.7)), Vec3(-0.5, 1e-3, 0.0),
+                               Vec3(-0.5, 1e-2, 0.0)}) {
+    SCOPED_TRACE(::testing::Message() << "tip (" << r_over_L.transpose() << ") L");
+    const Pose tip{r_over_L * L, Quat::Identity()};
+    const ClampedSearchResult res = searchClampedPose(rod, tip);
+    ASSERT_FALSE(res.equilibria.empty()) << res.message;
+    const ClampedEquilibrium* least = &res.equilibria.front();
+    for (const ClampedEquilibrium& e : res.equilibria)
+      if (e.energy < least->energy) least = &e;
+    const StabilityVerdict v = clampedStability(rod, *least, StabilityBoundary::BOTH_CLAMPED);
+    std::printf("[ search   ] tip (%g, %g, %g) L: %zu equilibria, least energy %.10g J, %s margin %+.2e\n",
+                r_over_L.x(), r_over_L.y(), r_over_L.z(), res.equilibria.size(), least->energy,
+                toString(v.stability), v.margin);
+    EXPECT_EQ(v.stability, Stability::STABLE) << "the least energy listed is not a minimiser: margin " << v.margin;
+    ShootingOptions so;
+    so.central_differences = true;
+    so.ode.abs_tol = so.ode.rel_tol = 1e-13;
+    const ShootingResult sh = shootClampedPose(rod, tip, least->base_force, least->base_moment, so);
+    ASSERT_TRUE(sh.converged) << sh.message;
+    EXPECT_LT((sh.base_force - least->base_force).norm() * L * L / A, 1e-7);
+    EXPECT_LT((sh.base_moment - least->base_moment).norm() * L / A, 1e-7);
+    const StabilityVerdict rv = search_reference::referenceVerdict(rod, sh.base_force, sh.base_moment, true);
+    EXPECT_EQ(rv.stability, Stability::STABLE) << "reference margin " << rv.margin;
+  }
+}
+
+TEST(ClampedSearch, APoseAHairFromTheStraightRodHasItsEquilibrium) {
+  // Chart points on the way out of the straight rod (a gripper plan's first poses, the planner's refinements): tips
+  // 1.3e-9 to 1.4e-6 m short of the full length, offset 1e-4 to 5e-3 L, twisted a few mrad. The search found no
+  // equilibrium at the two nearest (the tension, set by the end's tiny shortening, is too ill-conditioned for the
+  // atlas's starts), though each is the chart of a known base wrench. The shooting reference (the Kirchhoff
+  // equations integrated, no chart) confirms the equilibrium found: polished from it, it converges in place.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  struct Case {
+    Vec3 r;
+    Quat q;
+  };
+  for (const Case& c : {Case{Vec3(0.49999997058638523, -0.00014687329699261675, -5.0544174923006224e-05),
+                             Quat(0.99999604725041946, 0.0028098465450684938, 0.00010115502666818828,
+                                  3.6865420730475175e-06)},
+                        Case{Vec3(0.49999999816493623, -3.6702989078374326e-05, -1.2570740306361294e-05),
+                             Quat(0.99999975296047838, 0.00070245684216674309, 2.514567669862549e-05,
+                                  1.0305151523386322e-06)},
+                        Case{Vec3(0.4999921962134749, -0.0023680229705997369, 0.00089313620644904113),
+                             Quat(0.99898758536333865, -0.044950570506934073, -0.0018009876063872249,
+                                  -8.3334681752898288e-05)}}) {
+    const Pose tip{c.r, c.q.normalized()};
+    SCOPED_TRACE(::testing::Message() << "tip " << (L - tip.position.norm()) << " m short of the length");
+    ASSERT_LT(tip.position.norm(), L);
+    const ClampedSearchResult res = searchClampedPose(rod, tip);
+    ASSERT_FALSE(res.equilibria.empty()) << "no equilibrium at a reachable pose";
+    ShootingOptions so;
+    so.central_differences = true;
+    so.ode.abs_tol = so.ode.rel_tol = 1e-13;
+    const ClampedEquilibrium& e = res.equilibria.front();
+    const ShootingResult sh = shootClampedPose(rod, tip, e.base_force, e.base_moment, so);
+    ASSERT_TRUE(sh.converged) << sh.message;
+    EXPECT_LT((e.base_force - sh.base_force).norm() * L * L / A, 1e-5);
+    EXPECT_LT((e.base_moment - sh.base_moment).norm() * L / A, 1e-7);
+    EXPECT_EQ(search_reference::referenceVerdict(rod, sh.base_force, sh.base_moment, true).stability,
+              Stability::STABLE);
+  }
+}
+
 /// The held discrete rod (N segments, no chart, no shooting) between the base and @p tip, started from chart @p c
 /// sampled at its nodes with the chart's force and twist, solved by its own Newton: ok, its force, energy, Hessian.
 struct DiscreteCheck {

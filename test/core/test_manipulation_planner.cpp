@@ -48,9 +48,12 @@ void expectIndependentlySafe(const core::RodParameters& p, const HeldStart& star
   EXPECT_TRUE(pv.safe) << pv.reason;
   EXPECT_TRUE(pv.snaps.empty());
   ASSERT_EQ(pv.poses.size(), r.equilibria.size());
-  for (std::size_t i = 1; i < pv.poses.size(); ++i)
-    EXPECT_LT((chartPoint(rod, pv.poses[i].equilibrium) - chartPoint(rod, r.equilibria[i])).norm(), 1e-6)
-        << "the preview follows the plan at pose " << i;
+  // (The same equilibrium to 1e-4, scaled, relative: two solves of one equilibrium at a pose next to the straight
+  // rod differ by ~1e-6 there, its tension as ill-conditioned as the end's shortening is small.)
+  for (std::size_t i = 1; i < pv.poses.size(); ++i) {
+    const ChartPoint a = chartPoint(rod, pv.poses[i].equilibrium), b = chartPoint(rod, r.equilibria[i]);
+    EXPECT_LT((a - b).norm(), 1e-4 * std::max(1.0, b.norm())) << "the preview follows the plan at pose " << i;
+  }
   // Every waypoint: the Cosserat integration of its base wrench lands on its tip pose; the discrete rod's Hessian
   // is positive definite there.
   double worst_pos = 0.0, worst_frame = 0.0, least_eig = 1e300;

@@ -171,7 +171,7 @@ struct Basins {
   }
   /// Newton from candidate starts in batches of kSearchBatch on two threads (@p workers): a batch takes the next
   /// candidates (@p next(&x), false when there are none) that lie in no basin (within @p radius, @p dist) of an
-  /// earlier start or of a solution known when the batch begins, runs Newton from them in parallel (@p solve(&x,
+  /// earlier start or of a solution known when the batch begins (@p radius 0: every candidate runs), runs Newton from them in parallel (@p solve(&x,
   /// &evals), each run with the solutions known at the batch's start for its early exits), and keeps the distinct
   /// solutions in candidate order. At most @p budget runs in all (counted in *runs). The results are the same
   /// whatever the threads' timing, and with one thread; against one run after another, a run does not see the
@@ -223,6 +223,9 @@ auto fromList(const std::vector<Vec>& list) {
 /// Below this (|r_yz|/L and |q_yz|; dead load: the lateral parts) a target counts as beside a symmetric one.
 constexpr double kNearAxis = 0.05;
 
+/// Below this (|r/L - x| and the end's rotation angle) a held target counts as near the straight pose.
+constexpr double kNearStraight = 0.05;
+
 /// The scaled residual of CLAMPED_POSE at x; false where the chart fails.
 bool poseResidualAt(const Rod& rod, const Pose& tip, const Vec6& x, Vec6* R) {
   const double A = rod.stiffness.A, L = rod.length;
@@ -247,11 +250,15 @@ bool wrenchResidualAt(const Rod& rod, const Vec3& force, const Vec3& torque, con
 /**
  * Starts beside a circle of solutions (a target near a symmetric one, whose circle passes through xc; @p turn turns
  * the unknowns about x). Newton meets a nearly singular Jacobian there (the circle is broken only by the target's
- * small asymmetry), so the circle is followed instead: at 36 turns of xc, two Gauss-Newton steps across it (the SVD
- * pseudo-inverse without its smallest singular direction, the circle's) bring the point onto the valley of the
- * residual, and the residual's component along the smallest left singular vector, g (its sign kept continuous
- * around the circle), changes sign where the valley meets a solution; each sign change, interpolated, is a start.
- * xc itself when it is on the axis (no circle).
+ * small asymmetry), so the circle is followed instead. The valley through a point: two Gauss-Newton steps across the
+ * circle (the SVD pseudo-inverse without its smallest singular direction, the circle's) bring it onto the valley of
+ * the residual, where g, the residual's component along the smallest left singular vector (its sign kept continuous
+ * around the circle), is what is left of it. g changes sign where the valley meets a solution. The valley is sampled
+ * at 36 turns of xc; in each interval where g changes sign the angle is refined (regula falsi, Illinois, on the valley
+ * through the interval's first point turned), and the point of the valley there is a start: on the solution to the
+ * residual's accuracy, so Newton needs no step along the circle. (A chord of the samples instead misses the valley
+ * by ~ r (1 - cos 5 deg) on a circle of radius r, and Newton from there meets the valley's curvature: at (0.5,
+ * 1.9e-4, 0) L it lost the circle's stable members.) xc itself when it is on the axis (no circle).
  */
 template <int N, class Residual, class Turn>
 std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double, N, 1>& xc, Residual residual,
@@ -263,34 +270,27 @@ std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double
     out.push_back(xc);
     return out;
   }
-  constexpr int K = 36;
-  std::array<VecN, K> y;
-  std::array<double, K> g;
-  std::array<bool, K> ok;
-  Eigen::Matrix<double, N, 1> u_prev = Eigen::Matrix<double, N, 1>::Zero();
-  for (int k = 0; k < K; ++k) {
-    VecN x = turn(xc, 2.0 * kPi * k / K), R;
-    ok[k] = false;
+  // The valley through x: *y, *g and *u (the smallest left singular vector, signed as u_ref); false where the chart
+  // fails.
+  auto valley = [&](VecN x, const VecN& u_ref, VecN* y, double* g, VecN* u) {
+    VecN R;
     MatN J;
     for (int it = 0; it < 3; ++it) {
-      if (!residual(x, &R)) break;
-      bool jok = true;
-      for (int j = 0; j < N && jok; ++j) {
+      if (!residual(x, &R)) return false;
+      for (int j = 0; j < N; ++j) {
         VecN xp = x, Rp;
         const double h = 1e-7 * std::max(1.0, std::fabs(x[j]));
         xp[j] += h;
-        jok = residual(xp, &Rp);
+        if (!residual(xp, &Rp)) return false;
         J.col(j) = (Rp - R) / h;
       }
-      if (!jok) break;
       Eigen::JacobiSVD<MatN> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      VecN u = svd.matrixU().col(N - 1);
-      if (u.dot(u_prev) < 0.0) u = -u;
-      if (it == 2) {  // after two steps: record g and the point
-        g[k] = u.dot(R);
-        u_prev = u;
-        ok[k] = true;
-        break;
+      if (it == 2) {  // after two steps: the point, g and u
+        *u = svd.matrixU().col(N - 1);
+        if (u->dot(u_ref) < 0.0) *u = -*u;
+        *g = u->dot(R);
+        *y = x;
+        return true;
       }
       VecN c = svd.matrixU().transpose() * R;
       const auto& sv = svd.singularValues();
@@ -299,13 +299,43 @@ std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double
       const double dn = d.norm(), cap = 0.5 + 0.05 * x.norm();
       x -= (dn > cap ? cap / dn : 1.0) * d;
     }
-    y[k] = x;
+    return false;
+  };
+  constexpr int K = 36;
+  constexpr double kStep = 2.0 * kPi / K;
+  std::array<VecN, K> y, u;
+  std::array<double, K> g;
+  std::array<bool, K> ok;
+  VecN u_prev = VecN::Zero();
+  for (int k = 0; k < K; ++k) {
+    ok[k] = valley(turn(xc, kStep * k), u_prev, &y[k], &g[k], &u[k]);
+    if (ok[k]) u_prev = u[k];
   }
   for (int k = 0; k < K; ++k) {
     const int k1 = (k + 1) % K;
     if (!ok[k] || !ok[k1] || !(g[k] * g[k1] <= 0.0)) continue;
-    const double w = g[k] == g[k1] ? 0.5 : g[k] / (g[k] - g[k1]);
-    out.push_back((1.0 - w) * y[k] + w * y[k1]);
+    // Regula falsi on the angle t from y[k] (g[k1] at t = kStep), at most 8 valleys.
+    double ta = 0.0, tb = kStep, ga = g[k], gb = g[k1];
+    VecN best = turn(y[k], ga == gb ? 0.5 * kStep : kStep * ga / (ga - gb));
+    int side = 0;
+    for (int i = 0; i < 8 && ga != gb; ++i) {
+      const double t = (ta * gb - tb * ga) / (gb - ga);
+      VecN ym, um;
+      double gm;
+      if (!valley(turn(y[k], t), u[k], &ym, &gm, &um)) break;
+      best = ym;
+      if (gm == 0.0 || std::fabs(tb - ta) < 1e-12) break;
+      if ((gm > 0.0) == (ga > 0.0)) {
+        ta = t, ga = gm;
+        if (side == -1) gb *= 0.5;
+        side = -1;
+      } else {
+        tb = t, gb = gm;
+        if (side == +1) ga *= 0.5;
+        side = +1;
+      }
+    }
+    out.push_back(best);
   }
   return out;
 }
@@ -952,8 +982,8 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   // Newton from candidate starts (next(&x), false when none are left), at most `budget` runs, in batches on two
   // threads (Basins::tryBatched).
   detail::WorkerPair workers(opt.threads > 1);
-  auto runStarts = [&](auto next, int budget) {
-    basins.tryBatched(kBasinRadius, basinDistance, next, budget, &res.starts, &res.evaluations, &workers,
+  auto runStarts = [&](auto next, int budget, double radius) {
+    basins.tryBatched(radius, basinDistance, next, budget, &res.starts, &res.evaluations, &workers,
                       [&](Vec6* y, long* used) {
                         return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, used,
                                                             opt.early_exits ? &guard : nullptr);
@@ -969,8 +999,16 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
           *x = turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]);
           return true;
         },
-        opt.max_starts);
+        opt.max_starts, kBasinRadius);
   }
+  // Within a few % of the straight pose the residual's tension is ill-conditioned (the end's shortening, ~ offset^2,
+  // sets it), and Newton from the atlas's samples there can fail every time: at (1 - 1e-8, 3e-4, 1e-4) L with a
+  // twist of 6 mRad no start converged. From the straight rod (x = 0) Newton converges at once.
+  if ((r - Vec3::UnitX()).norm() < kNearStraight && 2.0 * std::hypot(q.x(), std::hypot(q.y(), q.z())) < kNearStraight)
+    basins.tryImage(Vec6::Zero(), [&](Vec6* y) {
+      ++res.starts;
+      return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, &res.evaluations);
+    });
   // Symmetries of the target map its solutions to solutions: mirror images (a plane through x that leaves the
   // target in place), and, for a target nearly on the axis with a nearly pure twist, quarter turns about x (the
   // neighbours of a solution on its near-circle). Near-symmetric targets: starts.
@@ -979,7 +1017,9 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
   if (near_axis) {
     // Beside a symmetric pose the solutions lie near the circles of the symmetric one (the nearest pose on the axis
     // with a pure twist), where Newton meets a nearly singular Jacobian: the circles are searched there and each is
-    // sampled around x, the local minima of the residual at the target starting Newton.
+    // sampled around x, the local minima of the residual at the target starting Newton. Those starts lie on the
+    // circle's members, so each runs even inside an earlier start's basin (an atlas start nearby may have gone
+    // elsewhere: at (0.9983, 1.9e-4, 1.9e-4) L that skipped the stable members of the near-circle of least energy).
     Quat qs(q.w(), q.x(), 0.0, 0.0);
     qs.normalize();
     const Pose sym{Vec3(target.position.x(), 0.0, 0.0), qs};
@@ -995,7 +1035,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
                [](const Vec6& y, double t) { return turned(y, t); }))
         circle.push_back(x);
     }
-    runStarts(fromList(circle), std::numeric_limits<int>::max());
+    runStarts(fromList(circle), std::numeric_limits<int>::max(), 0.0);
   }
   for (std::size_t k = 0; k < found.size() && k < 160; ++k) {
     const Vec6 x = found[k];
@@ -1039,8 +1079,8 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   clamped_internal::ColdStartGuard<3> guard;  // as the held tip's
   guard.known = &basins.found;
   detail::WorkerPair workers(opt.threads > 1);
-  auto runStarts = [&](auto next, int budget) {
-    basins.tryBatched(kWrenchBasinRadius, [](const Vec3& p, const Vec3& q) { return (p - q).norm(); }, next, budget,
+  auto runStarts = [&](auto next, int budget, double radius) {
+    basins.tryBatched(radius, [](const Vec3& p, const Vec3& q) { return (p - q).norm(); }, next, budget,
                       &res.starts, &res.evaluations, &workers, [&](Vec3* y, long* used) {
                         return clamped_internal::newtonWrench(rod, force, torque, res.symmetric, y,
                                                               opt.max_iterations, used,
@@ -1062,14 +1102,15 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
           *x = consistentStart(F, M, t, s6.tail<3>());
           return true;
         },
-        opt.max_starts_wrench);
+        opt.max_starts_wrench, kWrenchBasinRadius);
   }
   // Symmetries of the load: mirror images (a plane through x that leaves F and the pseudo-vector M in place) and,
   // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
   const std::vector<double> mirrors = loadMirrors(F, M);
   const double lateral = std::hypot(F.y(), F.z()) / (F.norm() + 1e-300) + std::hypot(M.y(), M.z()) / (M.norm() + 1.0);
   if (!res.symmetric && lateral < kNearAxis) {
-    // Beside an axial load: the circles of the axial one (force and moment projected on x), sampled around x.
+    // Beside an axial load: the circles of the axial one (force and moment projected on x), sampled around x; each
+    // start runs (as the held tip's).
     const Vec3 Fs(force.x(), 0.0, 0.0), Ms(torque.x(), 0.0, 0.0);
     const ClampedSearchResult rs = searchClampedWrench(rod, Fs, Ms, opt);
     res.evaluations += rs.evaluations;
@@ -1085,7 +1126,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
                }))
         circle.push_back(x);
     }
-    runStarts(fromList(circle), std::numeric_limits<int>::max());
+    runStarts(fromList(circle), std::numeric_limits<int>::max(), 0.0);
   }
   for (std::size_t k = 0; k < found.size() && k < 160; ++k) {
     Vec6 y;

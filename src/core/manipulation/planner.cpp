@@ -210,8 +210,13 @@ std::string poseError(const Rod& rod, const Pose& p) {
   return {};
 }
 
+/// The same equilibrium at one tip pose (a planned chart point and the one the preview solved for there): within
+/// 1e-4 (scaled, relative). Near the straight pose the tension is as ill-conditioned as the end's shortening is small,
+/// and two solves of one equilibrium differed by 1.6e-6 there (at 1e-6 the preview "did not follow" pose 1 of a plan
+/// from the straight rod, and its refinements ran the chart midpoints onto the straight pose); distinct equilibria at
+/// one pose lie far farther apart except at a fold.
 bool samePoint(const ChartPoint& a, const ChartPoint& b) {
-  return (a - b).norm() <= 1e-6 * std::max(1.0, std::max(a.norm(), b.norm()));
+  return (a - b).norm() <= 1e-4 * std::max(1.0, std::max(a.norm(), b.norm()));
 }
 
 }  // namespace
