@@ -754,6 +754,58 @@ TEST(ClampedSearch, APoseAHairFromTheStraightRodHasItsEquilibrium) {
   }
 }
 
+TEST(ClampedSearch, ADeadForceWithoutTorqueHasItsStableEquilibrium) {
+  // Dead tip forces without a tip torque. (1) Along the rod's axis, compressing by 9, 12 and 20 Euler loads
+  // (pi^2 A/(4 L^2)), exactly axial (a symmetric load: one family per circle) or with a lateral bias of 1e-5 A/L^2.
+  // (2) Four of 240 random forces (compressions of 1-31 Euler loads with a bias up to 1e-2, forces up to 40 A/L^2 in
+  // any direction) on which the search missed the stable equilibrium (it did on 33 of the 240). The total potential
+  // E - F . r(L) is bounded below (|r(L)| <= L), so it has a minimiser among the equilibria: the complete set's
+  // equilibrium of least potential is stable. The search listed only unstable ones there: the stable cantilever
+  // (turned back against an axial compression: |m(0)| L/A = 10.9 at 12 Euler loads) has a basin ~1 wide that none of
+  // the atlas's starts reached. Without a tip torque every equilibrium is planar, and the search now scans m(0) in the
+  // plane of x and F (clamped_search.cpp). The least-potential one is checked against the shooting reference
+  // (polished in place) and its verdict along the integrated state.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  struct Case {
+    Vec3 F;  // scaled, F L^2/A
+    bool axial;
+  };
+  std::vector<Case> cases;
+  for (double f : {9.0, 12.0, 20.0})
+    for (double bias : {0.0, 1e-5})
+      cases.push_back({Vec3(-f * kPi * kPi / 4.0, 0.0, 0.0) + bias * Vec3(0.0, 0.6, 0.8), true});
+  for (const Vec3& F : {Vec3(-48.6668, -0.0014, 0.0038), Vec3(28.6317, -39.7901, 24.0471),
+                        Vec3(11.2057, -23.1499, -34.1841), Vec3(27.9756, 39.0571, 26.3467)})
+    cases.push_back({F, false});
+  for (const Case& c : cases) {
+    SCOPED_TRACE(::testing::Message() << "F L^2/A = (" << c.F.transpose() << ")");
+    const Vec3 F = c.F * (A / (L * L));
+    const ClampedSearchResult res = searchClampedWrench(rod, F, Vec3::Zero());
+    ASSERT_FALSE(res.equilibria.empty()) << res.message;
+    auto potential = [&](const ClampedEquilibrium& e) { return e.energy - F.dot(e.tip_pose.position); };
+    const ClampedEquilibrium* least = &res.equilibria.front();
+    for (const ClampedEquilibrium& e : res.equilibria)
+      if (potential(e) < potential(*least)) least = &e;
+    const StabilityVerdict v = clampedStability(rod, *least, StabilityBoundary::CANTILEVER);
+    std::printf("[ search   ] F L^2/A = (%g, %g, %g): %zu equilibria, least potential %.6f J at r(L) = (%.3f, %.3f, "
+                "%.3f) L, %s margin %+.2e\n",
+                c.F.x(), c.F.y(), c.F.z(), res.equilibria.size(), potential(*least), least->tip_pose.position.x() / L,
+                least->tip_pose.position.y() / L, least->tip_pose.position.z() / L, toString(v.stability), v.margin);
+    EXPECT_EQ(v.stability, Stability::STABLE) << "the least potential listed is not a minimiser: " << v.note;
+    if (c.axial) EXPECT_LT(least->tip_pose.position.x(), 0.0) << "the minimiser is turned back against the force";
+    ShootingOptions so;
+    so.central_differences = true;
+    so.ode.abs_tol = so.ode.rel_tol = 1e-13;
+    const ShootingResult sh = shootClampedWrench(rod, F, Vec3::Zero(), least->base_moment, so);
+    ASSERT_TRUE(sh.converged) << sh.message;
+    EXPECT_LT((sh.base_moment - least->base_moment).norm() * L / A, 1e-7);
+    const StabilityVerdict rv = search_reference::referenceVerdict(rod, F, sh.base_moment, false);
+    if (res.symmetric) EXPECT_NE(rv.stability, Stability::UNSTABLE) << "reference margin " << rv.margin;
+    else EXPECT_EQ(rv.stability, Stability::STABLE) << "reference margin " << rv.margin;
+  }
+}
+
 /// The held discrete rod (N segments, no chart, no shooting) between the base and @p tip, started from chart @p c
 /// sampled at its nodes with the chart's force and twist, solved by its own Newton: ok, its force, energy, Hessian.
 struct DiscreteCheck {

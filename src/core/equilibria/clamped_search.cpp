@@ -340,6 +340,55 @@ std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double
   return out;
 }
 
+/**
+ * Starts m u for the planar equilibria of a dead load without tip torque (searchClampedWrench): the scalar residual
+ * @p g(m, &r) (the residual along u; false where the chart fails or is not planar) sampled at spacing kPlanarStep on
+ * [lo, hi], and in each interval between two samples with a value where it changes sign the root by regula falsi
+ * (Illinois, at most 20 evaluations, to 1e-12; a sign change across a pole gives a start from which Newton fails).
+ * Adds its chart evaluations to *evals. Measured on 240 random loads without torque (120 compressions of 1-31 Euler
+ * loads with a lateral bias up to 1e-2, 120 forces up to 40 A/L^2 in any direction; probe not committed): the
+ * stable equilibria found with spacing 0.05 are those found with 0.01 (0.2 too), and 4 more than without the scan.
+ */
+constexpr double kPlanarStep = 0.05;
+template <class G>
+std::vector<Vec3> planarStarts(G g, double lo, double hi, const Vec3& u, long* evals) {
+  std::vector<Vec3> out;
+  const int n = static_cast<int>(std::ceil((hi - lo) / kPlanarStep));
+  double m_prev = lo, g_prev = 0.0;
+  bool have_prev = false;
+  for (int i = 0; i <= n; ++i) {
+    const double m = lo + (hi - lo) * i / n;
+    double gm;
+    ++*evals;
+    if (!g(m, &gm) || !std::isfinite(gm)) continue;  // (the interval runs from the last sample that has a value)
+    if (have_prev && (gm == 0.0 || (g_prev > 0.0) != (gm > 0.0))) {
+      double a = m_prev, b = m, ga = g_prev, gb = gm;
+      int side = 0;
+      for (int k = 0; k < 20 && b - a > 1e-12 && ga != gb; ++k) {
+        const double c = (a * gb - b * ga) / (gb - ga);
+        double gc;
+        ++*evals;
+        if (!g(c, &gc) || gc == 0.0) {
+          a = b = c;
+          break;
+        }
+        if ((gc > 0.0) == (ga > 0.0)) {
+          a = c, ga = gc;
+          if (side == -1) gb *= 0.5;
+          side = -1;
+        } else {
+          b = c, gb = gc;
+          if (side == +1) ga *= 0.5;
+          side = +1;
+        }
+      }
+      out.push_back((std::fabs(ga) < std::fabs(gb) ? a : b) * u);
+    }
+    m_prev = m, g_prev = gm, have_prev = true;
+  }
+  return out;
+}
+
 // --- Keys --------------------------------------------------------------------------------------------------
 
 /// Tip quaternion with w >= 0.
@@ -1103,6 +1152,28 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
           return true;
         },
         opt.max_starts_wrench, kWrenchBasinRadius);
+  }
+  // No tip torque: every equilibrium is planar. m(s) = (r(L) - r(s)) x F is normal to F, so the twist (conserved on
+  // an isotropic rod) is 0 and the Kirchhoff analogue, a spherical pendulum with no angular momentum about F, swings
+  // in one plane, that of the base's tangent x and F: m(0) = m u, u = x x F / |x x F| (for an axial F any u normal
+  // to x: z, the gauge's, m >= 0). So a scan of m over the box finds every equilibrium whose basin the atlas's starts
+  // miss (the turned-back cantilever under an axial compression of 12 Euler loads: |m(0)| L/A = 10.9, a basin ~1
+  // wide). Newton starts from each sign change of the residual along u, refined by regula falsi (planarStarts).
+  if (torque.squaredNorm() == 0.0 && F.squaredNorm() > 0.0) {
+    Vec3 u = Vec3::UnitX().cross(F);
+    u = u.norm() > 1e-12 * F.norm() ? Vec3(u.normalized()) : Vec3::UnitZ();
+    const double lo = res.symmetric ? 0.0 : -kSearchMomentBox;
+    runStarts(fromList(planarStarts(
+                  [&](double m, double* r) {
+                    Vec3 R;
+                    if (!wrenchResidualAt(rod, force, torque, m * u, &R)) return false;
+                    *r = R.dot(u);
+                    // (A planar rod's residual is along u; the chart is not planar to rounding everywhere, e.g.
+                    // near k = 1 under tension, and such a sample would fake a sign change.)
+                    return (R - *r * u).norm() <= 1e-8 * (1.0 + std::fabs(*r));
+                  },
+                  lo, kSearchMomentBox, u, &res.evaluations)),
+              std::numeric_limits<int>::max(), 0.0);
   }
   // Symmetries of the load: mirror images (a plane through x that leaves F and the pseudo-vector M in place) and,
   // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
