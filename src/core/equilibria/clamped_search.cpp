@@ -1162,18 +1162,24 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   if (torque.squaredNorm() == 0.0 && F.squaredNorm() > 0.0) {
     Vec3 u = Vec3::UnitX().cross(F);
     u = u.norm() > 1e-12 * F.norm() ? Vec3(u.normalized()) : Vec3::UnitZ();
-    const double lo = res.symmetric ? 0.0 : -kSearchMomentBox;
-    runStarts(fromList(planarStarts(
-                  [&](double m, double* r) {
-                    Vec3 R;
-                    if (!wrenchResidualAt(rod, force, torque, m * u, &R)) return false;
-                    *r = R.dot(u);
-                    // (A planar rod's residual is along u; the chart is not planar to rounding everywhere, e.g.
-                    // near k = 1 under tension, and such a sample would fake a sign change.)
-                    return (R - *r * u).norm() <= 1e-8 * (1.0 + std::fabs(*r));
-                  },
-                  lo, kSearchMomentBox, u, &res.evaluations)),
-              std::numeric_limits<int>::max(), 0.0);
+    auto along = [&](double m, double* r) {
+      Vec3 R;
+      if (!wrenchResidualAt(rod, force, torque, m * u, &R)) return false;
+      *r = R.dot(u);
+      // (A planar rod's residual is along u; the chart is not planar to rounding everywhere, e.g. near k = 1 under
+      // tension, and such a sample would fake a sign change.)
+      return (R - *r * u).norm() <= 1e-8 * (1.0 + std::fabs(*r));
+    };
+    // The two halves of the interval on the two threads (each includes the middle sample), in order.
+    const double lo = res.symmetric ? 0.0 : -kSearchMomentBox, mid = 0.5 * (lo + kSearchMomentBox);
+    std::vector<Vec3> half[2];
+    long used[2] = {0, 0};
+    workers.run(2, [&](std::size_t i) {
+      half[i] = planarStarts(along, i == 0 ? lo : mid, i == 0 ? mid : kSearchMomentBox, u, &used[i]);
+    });
+    res.evaluations += used[0] + used[1];
+    half[0].insert(half[0].end(), half[1].begin(), half[1].end());
+    runStarts(fromList(half[0]), std::numeric_limits<int>::max(), 0.0);
   }
   // Symmetries of the load: mirror images (a plane through x that leaves F and the pseudo-vector M in place) and,
   // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
