@@ -770,6 +770,7 @@ TEST(ClampedSearch, ADeadForceWithoutTorqueHasItsStableEquilibrium) {
   struct Case {
     Vec3 F;  // scaled, F L^2/A
     bool axial;
+    Vec3 M = Vec3::Zero();  // scaled, M L/A
   };
   std::vector<Case> cases;
   for (double f : {9.0, 12.0, 20.0})
@@ -778,15 +779,25 @@ TEST(ClampedSearch, ADeadForceWithoutTorqueHasItsStableEquilibrium) {
   for (const Vec3& F : {Vec3(-48.6668, -0.0014, 0.0038), Vec3(28.6317, -39.7901, 24.0471),
                         Vec3(11.2057, -23.1499, -34.1841), Vec3(27.9756, 39.0571, 26.3467)})
     cases.push_back({F, false});
+  // (A tiny tip torque, as a transformed wrench may carry: the torque-free scan's starts, Newton at the true load.)
+  cases.push_back({Vec3(28.6317, -39.7901, 24.0471), false, Vec3(2e-4, -3e-4, 1e-4)});
+  cases.push_back({Vec3(-12.0 * kPi * kPi / 4.0, 0.0, 0.0), true, Vec3(0.0, 1e-4, -2e-4)});
   for (const Case& c : cases) {
-    SCOPED_TRACE(::testing::Message() << "F L^2/A = (" << c.F.transpose() << ")");
-    const Vec3 F = c.F * (A / (L * L));
-    const ClampedSearchResult res = searchClampedWrench(rod, F, Vec3::Zero());
+    SCOPED_TRACE(::testing::Message() << "F L^2/A = (" << c.F.transpose() << "), M L/A = (" << c.M.transpose()
+                                      << ")");
+    const Vec3 F = c.F * (A / (L * L)), M = c.M * (A / L);
+    const ClampedSearchResult res = searchClampedWrench(rod, F, M);
     ASSERT_FALSE(res.equilibria.empty()) << res.message;
+    // (With a torque the work of a dead moment has no global potential: there the least force potential among the
+    // stable equilibria listed, which must not be empty, stands for the minimiser.)
+    const bool torque_free = c.M.squaredNorm() == 0.0;
     auto potential = [&](const ClampedEquilibrium& e) { return e.energy - F.dot(e.tip_pose.position); };
-    const ClampedEquilibrium* least = &res.equilibria.front();
+    const ClampedEquilibrium* least = nullptr;
     for (const ClampedEquilibrium& e : res.equilibria)
-      if (potential(e) < potential(*least)) least = &e;
+      if ((!least || potential(e) < potential(*least)) &&
+          (torque_free || clampedStability(rod, e, StabilityBoundary::CANTILEVER).stability == Stability::STABLE))
+        least = &e;
+    ASSERT_NE(least, nullptr) << "no stable equilibrium listed";
     const StabilityVerdict v = clampedStability(rod, *least, StabilityBoundary::CANTILEVER);
     std::printf("[ search   ] F L^2/A = (%g, %g, %g): %zu equilibria, least potential %.6f J at r(L) = (%.3f, %.3f, "
                 "%.3f) L, %s margin %+.2e\n",
@@ -797,7 +808,7 @@ TEST(ClampedSearch, ADeadForceWithoutTorqueHasItsStableEquilibrium) {
     ShootingOptions so;
     so.central_differences = true;
     so.ode.abs_tol = so.ode.rel_tol = 1e-13;
-    const ShootingResult sh = shootClampedWrench(rod, F, Vec3::Zero(), least->base_moment, so);
+    const ShootingResult sh = shootClampedWrench(rod, F, M, least->base_moment, so);
     ASSERT_TRUE(sh.converged) << sh.message;
     EXPECT_LT((sh.base_moment - least->base_moment).norm() * L / A, 1e-7);
     const StabilityVerdict rv = search_reference::referenceVerdict(rod, F, sh.base_moment, false);

@@ -59,7 +59,8 @@
  * Newton at the target (each circle start runs, even inside an earlier start's basin). A held tip within 0.05 of the
  * straight pose also starts from the straight rod. A dead load without tip torque has only planar equilibria (the
  * twist is 0 and m(0) is normal to the plane of x and F), so m(0) is also scanned along that normal over the box
- * (spacing 0.05 A/L) and every sign change of the residual starts Newton.
+ * (spacing 0.05 A/L) and every sign change of the residual starts Newton (a tip torque below 1e-3 A/L: the same
+ * starts, Newton at the true load).
  */
 #pragma once
 

@@ -350,6 +350,8 @@ std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double
  * stable equilibria found with spacing 0.05 are those found with 0.01 (0.2 too), and 4 more than without the scan.
  */
 constexpr double kPlanarStep = 0.05;
+/// Up to this tip torque (M L/A) a dead load also gets the torque-free scan's starts.
+constexpr double kPlanarTorque = 1e-3;
 template <class G>
 std::vector<Vec3> planarStarts(G g, double lo, double hi, const Vec3& u, long* evals) {
   std::vector<Vec3> out;
@@ -1158,13 +1160,15 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   // in one plane, that of the base's tangent x and F: m(0) = m u, u = x x F / |x x F| (for an axial F any u normal
   // to x: z, the gauge's, m >= 0). So a scan of m over the box finds every equilibrium whose basin the atlas's starts
   // miss (the turned-back cantilever under an axial compression of 12 Euler loads: |m(0)| L/A = 10.9, a basin ~1
-  // wide). Newton starts from each sign change of the residual along u, refined by regula falsi (planarStarts).
-  if (torque.squaredNorm() == 0.0 && F.squaredNorm() > 0.0) {
+  // wide). Newton starts from each sign change of the residual along u, refined by regula falsi (planarStarts). A
+  // tip torque below kPlanarTorque (scaled) moves the equilibria by about as much: the torque-free scan's starts,
+  // Newton at the true load (complete only for no torque).
+  if (M.norm() <= kPlanarTorque && F.squaredNorm() > 0.0) {
     Vec3 u = Vec3::UnitX().cross(F);
     u = u.norm() > 1e-12 * F.norm() ? Vec3(u.normalized()) : Vec3::UnitZ();
     auto along = [&](double m, double* r) {
       Vec3 R;
-      if (!wrenchResidualAt(rod, force, torque, m * u, &R)) return false;
+      if (!wrenchResidualAt(rod, force, Vec3::Zero(), m * u, &R)) return false;
       *r = R.dot(u);
       // (A planar rod's residual is along u; the chart is not planar to rounding everywhere, e.g. near k = 1 under
       // tension, and such a sample would fake a sign change.)
