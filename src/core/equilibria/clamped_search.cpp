@@ -247,6 +247,20 @@ bool wrenchResidualAt(const Rod& rod, const Vec3& force, const Vec3& torque, con
   return R->allFinite();
 }
 
+/// One step of regula falsi (Illinois): the bracket [*a, *b] with values *ga, *gb of opposite signs after the value
+/// gc at c inside it; the end kept twice in a row has its value halved (*side: the end replaced last, -1 a, +1 b).
+inline void illinois(double c, double gc, double* a, double* b, double* ga, double* gb, int* side) {
+  if ((gc > 0.0) == (*ga > 0.0)) {
+    *a = c, *ga = gc;
+    if (*side == -1) *gb *= 0.5;
+    *side = -1;
+  } else {
+    *b = c, *gb = gc;
+    if (*side == +1) *ga *= 0.5;
+    *side = +1;
+  }
+}
+
 /**
  * Starts beside a circle of solutions (a target near a symmetric one, whose circle passes through xc; @p turn turns
  * the unknowns about x). Newton meets a nearly singular Jacobian there (the circle is broken only by the target's
@@ -325,15 +339,7 @@ std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double
       if (!valley(turn(y[k], t), u[k], &ym, &gm, &um)) break;
       best = ym;
       if (gm == 0.0 || std::fabs(tb - ta) < 1e-12) break;
-      if ((gm > 0.0) == (ga > 0.0)) {
-        ta = t, ga = gm;
-        if (side == -1) gb *= 0.5;
-        side = -1;
-      } else {
-        tb = t, gb = gm;
-        if (side == +1) ga *= 0.5;
-        side = +1;
-      }
+      illinois(t, gm, &ta, &tb, &ga, &gb, &side);
     }
     out.push_back(best);
   }
@@ -374,15 +380,7 @@ std::vector<Vec3> planarStarts(G g, double lo, double hi, const Vec3& u, long* e
           a = b = c;
           break;
         }
-        if ((gc > 0.0) == (ga > 0.0)) {
-          a = c, ga = gc;
-          if (side == -1) gb *= 0.5;
-          side = -1;
-        } else {
-          b = c, gb = gc;
-          if (side == +1) ga *= 0.5;
-          side = +1;
-        }
+        illinois(c, gc, &a, &b, &ga, &gb, &side);
       }
       out.push_back((std::fabs(ga) < std::fabs(gb) ? a : b) * u);
     }
