@@ -171,11 +171,12 @@ struct Basins {
   }
   /// Newton from candidate starts in batches of kSearchBatch on two threads (@p workers): a batch takes the next
   /// candidates (@p next(&x), false when there are none) that lie in no basin (within @p radius, @p dist) of an
-  /// earlier start or of a solution known when the batch begins (@p radius 0: every candidate runs), runs Newton from them in parallel (@p solve(&x,
-  /// &evals), each run with the solutions known at the batch's start for its early exits), and keeps the distinct
-  /// solutions in candidate order. At most @p budget runs in all (counted in *runs). The results are the same
-  /// whatever the threads' timing, and with one thread; against one run after another, a run does not see the
-  /// solutions of the runs of its own batch (measured: the same recall, 0.5 % more chart evaluations).
+  /// earlier start or of a solution known when the batch begins (@p radius 0: every candidate runs), runs Newton from
+  /// them in parallel (@p solve(&x, &evals), each run with the solutions known at the batch's start for its early
+  /// exits), and keeps the distinct solutions in candidate order. At most @p budget runs in all (counted in *runs).
+  /// The results are the same whatever the threads' timing, and with one thread; against one run after another, a
+  /// run does not see the solutions of the runs of its own batch (measured: the same recall, 0.5 % more chart
+  /// evaluations).
   template <class Dist, class Next, class Solve>
   void tryBatched(double radius, Dist dist, Next next, int budget, int* runs, long* evals, detail::WorkerPair* workers,
                   Solve solve) {
@@ -353,7 +354,8 @@ std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double
  * (Illinois, at most 20 evaluations, to 1e-12; a sign change across a pole gives a start from which Newton fails).
  * Adds its chart evaluations to *evals. Measured on 240 random loads without torque (120 compressions of 1-31 Euler
  * loads with a lateral bias up to 1e-2, 120 forces up to 40 A/L^2 in any direction; probe not committed): the
- * stable equilibria found with spacing 0.05 are those found with 0.01 (0.2 too), and 4 more than without the scan.
+ * stable equilibria found with spacing 0.05 are those found with 0.01 (0.1 and 0.2 too); without the scan 33 of
+ * the 240 had no stable equilibrium listed.
  */
 constexpr double kPlanarStep = 0.05;
 /// Up to this tip torque (M L/A) a dead load also gets the torque-free scan's starts.
