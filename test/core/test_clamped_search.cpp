@@ -715,6 +715,126 @@ TEST(ClampedSearch, BesideASymmetricPoseTheLeastEnergyIsAStableMemberOfItsCircle
   }
 }
 
+TEST(ClampedSearch, BesideASymmetricPoseACircleTooFlatToResolveIsListedOnce) {
+  // Tip poses 1e-8 to 1e-5 L off the base's axis, the base's orientation. Each circle of equilibria of the pose on
+  // the axis is broken only by ~ the offset squared, below the residual's resolution on all of it or on arcs: Newton
+  // stopped wherever it landed there, and the search listed 126 to 362 equilibria per pose. A broken circle has an
+  // even number of members, 4 for the second-order breaking (E ~ E0 + c d^2 cos 2(theta - theta0)): so beside each
+  // circle of the symmetric pose at most 4 entries, or 1 for a circle flat all around. Such an entry is decided as
+  // one of a circle (margin 0), and the least energy listed is STABLE (a minimiser exists). Independently, that
+  // entry's base wrench turned by 90 deg, polished at the target by the shooting reference (Kirchhoff ODE, no
+  // chart), is an equilibrium to the reference's 1e-11 where it starts: the circle is indeed flat at that accuracy.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  auto key = [&](const ClampedEquilibrium& e) {  // the scaled base wrench turned to m(0)_yz on +y
+    Eigen::Matrix<double, 6, 1> x = scaledWrench(rod, e);
+    const double a = -std::atan2(x[5], x[4]), c = std::cos(a), s = std::sin(a);
+    for (int off : {0, 3}) {
+      const double y = x[off + 1], z = x[off + 2];
+      x[off + 1] = c * y - s * z, x[off + 2] = s * y + c * z;
+    }
+    return x;
+  };
+  int flat_checked = 0;
+  for (double x : {0.9983, 0.5, -0.5}) {
+    const Pose sym{Vec3(x * L, 0.0, 0.0), Quat::Identity()};
+    const ClampedSearchResult rs = searchClampedPose(rod, sym);
+    ASSERT_TRUE(rs.symmetric);
+    ASSERT_FALSE(rs.equilibria.empty());
+    for (double offset : {1e-8, 1e-6, 1e-5}) {
+      const Pose tip{Vec3(x, offset * std::cos(0.7), offset * std::sin(0.7)) * L, Quat::Identity()};
+      SCOPED_TRACE(::testing::Message() << "tip (" << tip.position.transpose() / L << ") L");
+      const ClampedSearchResult res = searchClampedPose(rod, tip);
+      ASSERT_FALSE(res.equilibria.empty()) << res.message;
+      std::vector<int> beside(rs.equilibria.size(), 0);
+      int unresolved = 0;
+      for (const ClampedEquilibrium& e : res.equilibria) {
+        unresolved += e.unresolved_circle ? 1 : 0;
+        for (std::size_t c = 0; c < rs.equilibria.size(); ++c) {
+          const Eigen::Matrix<double, 6, 1> kc = key(rs.equilibria[c]), ke = key(e);
+          if ((kc - ke).lpNorm<Eigen::Infinity>() < 1e-2 * (1.0 + kc.lpNorm<Eigen::Infinity>())) ++beside[c];
+        }
+      }
+      for (std::size_t c = 0; c < rs.equilibria.size(); ++c) {
+        EXPECT_LE(beside[c], 4) << "circle " << c << " (E " << rs.equilibria[c].energy << " J) listed " << beside[c]
+                                << " times";
+        const StabilityVerdict vc = clampedStability(rod, rs.equilibria[c], StabilityBoundary::BOTH_CLAMPED);
+        if (vc.stability == Stability::STABLE)
+          EXPECT_GE(beside[c], 1) << "the stable circle " << c << " (E " << rs.equilibria[c].energy
+                                  << " J) has no member listed";
+      }
+      const ClampedEquilibrium* least = &res.equilibria.front();
+      for (const ClampedEquilibrium& e : res.equilibria)
+        if (e.energy < least->energy) least = &e;
+      const StabilityVerdict v = clampedStability(rod, *least, StabilityBoundary::BOTH_CLAMPED);
+      std::printf("[ search   ] tip (%g, %g, %g) L: %zu equilibria (%d circles unresolved), least energy %.10g J, "
+                  "%s margin %+.2e\n",
+                  tip.position.x() / L, tip.position.y() / L, tip.position.z() / L, res.equilibria.size(), unresolved,
+                  least->energy, toString(v.stability), v.margin);
+      EXPECT_EQ(v.stability, Stability::STABLE) << "margin " << v.margin << ": " << v.note;
+      if (!least->unresolved_circle) continue;
+      EXPECT_EQ(v.margin, 0.0);
+      // The independent flatness check: the shooting reference from the member turned by 90 deg.
+      Vec3 n = least->base_force, m0 = least->base_moment;
+      const Eigen::AngleAxisd quarter(0.5 * kPi, Vec3::UnitX());
+      n = quarter * n, m0 = quarter * m0;
+      ShootingOptions so;
+      so.central_differences = true;
+      so.ode.abs_tol = so.ode.rel_tol = 1e-13;
+      const ShootingResult sh = shootClampedPose(rod, tip, n, m0, so);
+      ASSERT_TRUE(sh.converged) << sh.message;
+      const double turned_by = std::remainder(std::atan2(sh.base_moment.z(), sh.base_moment.y()) -
+                                                  std::atan2(m0.z(), m0.y()), 2.0 * kPi);
+      EXPECT_LT(std::fabs(turned_by), 0.05) << "the reference moved " << turned_by << " rad along the circle";
+      ++flat_checked;
+    }
+  }
+  EXPECT_GE(flat_checked, 3);
+}
+
+TEST(ClampedSearch, BesideAnAxialDeadLoadACircleTooFlatToResolveIsListedOnce) {
+  // Axial compressions of 3, 12 and 20 Euler loads with a lateral bias of 1e-10 and 1e-11 A/L^2: each circle of the
+  // axial load's equilibria is broken by ~ the bias, at or below the residual's resolution, and the search listed 7
+  // to 117 equilibria per load. A circle broken at first order has two members (the least and the most potential
+  // along it): so beside each circle of the axial load at most 2 entries, at least 1 beside each stable one, and the
+  // least total potential listed (E - F . r(L), bounded below) is STABLE.
+  const Rod rod = steelRod();
+  const double A = rod.stiffness.A, L = rod.length;
+  auto key = [&](const ClampedEquilibrium& e) {  // m(0) L/A turned onto +y
+    const Vec3 m = e.base_moment * (L / A);
+    return Eigen::Vector2d(m.x(), std::hypot(m.y(), m.z()));
+  };
+  auto potential = [](const ClampedEquilibrium& e, const Vec3& F) { return e.energy - F.dot(e.tip_pose.position); };
+  for (double euler : {3.0, 12.0, 20.0}) {
+    const Vec3 axial = Vec3(-euler * kPi * kPi / 4.0, 0.0, 0.0) * (A / (L * L));
+    const ClampedSearchResult rs = searchClampedWrench(rod, axial, Vec3::Zero());
+    ASSERT_TRUE(rs.symmetric);
+    for (double bias : {1e-10, 1e-11}) {
+      const Vec3 F = axial + Vec3(0.0, 0.6, 0.8) * (bias * A / (L * L));
+      SCOPED_TRACE(::testing::Message() << euler << " Euler loads, bias " << bias << " A/L^2");
+      const ClampedSearchResult res = searchClampedWrench(rod, F, Vec3::Zero());
+      ASSERT_FALSE(res.equilibria.empty()) << res.message;
+      for (const ClampedEquilibrium& c : rs.equilibria) {
+        int beside = 0;
+        for (const ClampedEquilibrium& e : res.equilibria)
+          beside += (key(e) - key(c)).norm() < 1e-3 * (1.0 + key(c).norm()) ? 1 : 0;
+        EXPECT_LE(beside, 2) << "the circle of potential " << potential(c, axial) << " J is listed " << beside
+                             << " times";
+        if (clampedStability(rod, c, StabilityBoundary::CANTILEVER).stability == Stability::STABLE)
+          EXPECT_GE(beside, 1) << "the stable circle of potential " << potential(c, axial) << " J is not listed";
+      }
+      const ClampedEquilibrium* least = &res.equilibria.front();
+      for (const ClampedEquilibrium& e : res.equilibria)
+        if (potential(e, F) < potential(*least, F)) least = &e;
+      const StabilityVerdict v = clampedStability(rod, *least, StabilityBoundary::CANTILEVER);
+      std::printf("[ search   ] %g Euler loads, bias %g: %zu equilibria (axial: %zu), least potential %.10g J, %s\n",
+                  euler, bias, res.equilibria.size(), rs.equilibria.size(), potential(*least, F),
+                  toString(v.stability));
+      EXPECT_EQ(v.stability, Stability::STABLE) << "margin " << v.margin << ": " << v.note;
+    }
+  }
+}
+
 TEST(ClampedSearch, APoseAHairFromTheStraightRodHasItsEquilibrium) {
   // Chart points on the way out of the straight rod (a gripper plan's first poses, the planner's refinements): tips
   // 1.3e-9 to 1.4e-6 m short of the full length, offset 1e-4 to 5e-3 L, twisted a few mrad. The search found no

@@ -56,11 +56,14 @@
  * each circle sampled at 36 turns, each point brought onto the residual's valley by two Gauss-Newton steps across
  * the circle (without its smallest singular direction), and every sign change of the residual's component along
  * the smallest left singular vector around the circle, its angle refined by regula falsi on the valley, starts
- * Newton at the target (each circle start runs, even inside an earlier start's basin). A held tip within 0.05 of the
- * straight pose also starts from the straight rod. A dead load without tip torque has only planar equilibria (the
- * twist is 0 and m(0) is normal to the plane of x and F), so m(0) is also scanned along that normal over the box
- * (spacing 0.05 A/L) and every sign change of the residual starts Newton (a tip torque below 1e-3 A/L: the same
- * starts, Newton at the true load).
+ * Newton at the target (each circle start runs, even inside an earlier start's basin); where the circle's breaking is
+ * below the residual's resolution, solutions that lie on one flat arc of it (every probe between two neighbours,
+ * brought onto the valley, converged by Newton's own test) are listed once, the member of least energy, and a circle
+ * flat all around is marked ClampedEquilibrium::unresolved_circle (its verdict: one of a circle). A held tip within
+ * 0.05 of the straight pose also starts from the straight rod. A dead load without tip torque has only planar
+ * equilibria (the twist is 0 and m(0) is normal to the plane of x and F), so m(0) is also scanned along that
+ * normal over the box (spacing 0.05 A/L) and every sign change of the residual starts Newton (a tip torque below
+ * 1e-3 A/L: the same starts, Newton at the true load).
  */
 #pragma once
 

@@ -35,7 +35,8 @@ StateEvaluator clampedEvaluator(const ClampedRod& c);
  * @brief The stability of clamped equilibrium @p eq for the boundary kind @p boundary (see clampedBoundary), tested
  * along its closed form. UNKNOWN with the reason when @p eq is not an equilibrium (status NO_EQUILIBRIUM /
  * INVALID_INPUT) or its chart is not valid. One of a circle of equilibria (its target invariant under rotations
- * about x, to 1e-9; docs/stability_of_equilibria.md §2b) is decided with the turn's zero mode removed: a conjugate
+ * about x, to 1e-9; docs/stability_of_equilibria.md §2b; or a near-circle the search found flat all around,
+ * ClampedEquilibrium::unresolved_circle) is decided with the turn's zero mode removed: a conjugate
  * point before (1 - 1e-6) L is an instability; else STABLE modulo the rotation (margin 0, conjugate point 1, a note)
  * when the turn is the only null direction of the boundary residual's Jacobian, UNSTABLE (neutral, margin 0)
  * otherwise.

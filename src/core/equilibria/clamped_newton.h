@@ -50,6 +50,16 @@ bool newtonPose(const Rod& rod, const Pose& tip, bool symmetric, Vec6* x, int ma
 bool newtonWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, Vec3* x, int max_it, long* evals,
                   const ColdStartGuard<3>* guard = nullptr);
 
+/// The most a run's |R|_inf may exceed the rounding floor when it stops with a step below the unknowns' rounding and
+/// still counts as converged (the floor estimate can be low where the closed form is ill-conditioned, near k = 1).
+constexpr double kFloorSlack = 1e3;
+
+/// The largest |R|_inf (scaled) at which newtonPose counts x as converged at @p tip: kFloorSlack times its floor.
+double poseAcceptance(const Rod& rod, const Pose& tip, const Vec6& x);
+
+/// The same for newtonWrench under (F, M).
+double wrenchAcceptance(const Rod& rod, const Vec3& F, const Vec3& M, const Vec3& x);
+
 /// The equilibrium of a converged x of newtonPose: chart, residual and a fresh forward-difference Jacobian.
 ClampedEquilibrium poseEquilibrium(const Rod& rod, const Pose& tip, bool symmetric, const Vec6& x, long* evals);
 

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <deque>
 #include <limits>
 #include <future>
@@ -263,14 +264,53 @@ inline void illinois(double c, double gc, double* a, double* b, double* ga, doub
 }
 
 /**
+ * The valley of the residual beside a circle of solutions through @p x (circleStarts, flatArcs): two Gauss-Newton
+ * steps across the circle (the SVD pseudo-inverse without its smallest singular direction, the circle's; forward
+ * differences) bring x onto it. *y the point, *g the residual's component along the smallest left singular vector *u
+ * (signed as @p u_ref), *rn the residual's |R|_inf there; false where the chart fails.
+ */
+template <int N, class Residual>
+bool valleyThrough(Eigen::Matrix<double, N, 1> x, const Eigen::Matrix<double, N, 1>& u_ref, Residual& residual,
+                   Eigen::Matrix<double, N, 1>* y, double* g, Eigen::Matrix<double, N, 1>* u, double* rn = nullptr) {
+  using VecN = Eigen::Matrix<double, N, 1>;
+  using MatN = Eigen::Matrix<double, N, N>;
+  VecN R;
+  MatN J;
+  for (int it = 0; it < 3; ++it) {
+    if (!residual(x, &R)) return false;
+    for (int j = 0; j < N; ++j) {
+      VecN xp = x, Rp;
+      const double h = 1e-7 * std::max(1.0, std::fabs(x[j]));
+      xp[j] += h;
+      if (!residual(xp, &Rp)) return false;
+      J.col(j) = (Rp - R) / h;
+    }
+    Eigen::JacobiSVD<MatN> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    if (it == 2) {  // after two steps: the point, g and u
+      *u = svd.matrixU().col(N - 1);
+      if (u->dot(u_ref) < 0.0) *u = -*u;
+      *g = u->dot(R);
+      *y = x;
+      if (rn) *rn = R.template lpNorm<Eigen::Infinity>();
+      return true;
+    }
+    VecN c = svd.matrixU().transpose() * R;
+    const auto& sv = svd.singularValues();
+    for (int i = 0; i < N; ++i) c[i] = (i < N - 1 && sv[i] > 1e-12 * sv[0]) ? c[i] / sv[i] : 0.0;
+    const VecN d = svd.matrixV() * c;
+    const double dn = d.norm(), cap = 0.5 + 0.05 * x.norm();
+    x -= (dn > cap ? cap / dn : 1.0) * d;
+  }
+  return false;
+}
+
+/**
  * Starts beside a circle of solutions (a target near a symmetric one, whose circle passes through xc; @p turn turns
  * the unknowns about x). Newton meets a nearly singular Jacobian there (the circle is broken only by the target's
- * small asymmetry), so the circle is followed instead. The valley through a point: two Gauss-Newton steps across the
- * circle (the SVD pseudo-inverse without its smallest singular direction, the circle's) bring it onto the valley of
- * the residual, where g, the residual's component along the smallest left singular vector (its sign kept continuous
- * around the circle), is what is left of it. g changes sign where the valley meets a solution. The valley is sampled
- * at 36 turns of xc; in each interval where g changes sign the angle is refined (regula falsi, Illinois, on the valley
- * through the interval's first point turned), and the point of the valley there is a start: on the solution to the
+ * small asymmetry), so the circle is followed instead, on the valley of the residual (valleyThrough), where g is
+ * what is left of the residual; g changes sign where the valley meets a solution. The valley is sampled at 36 turns
+ * of xc; in each interval where g changes sign the angle is refined (regula falsi, Illinois, on the valley through
+ * the interval's first point turned), and the point of the valley there is a start: on the solution to the
  * residual's accuracy, so Newton needs no step along the circle. (A chord of the samples instead misses the valley
  * by ~ r (1 - cos 5 deg) on a circle of radius r, and Newton from there meets the valley's curvature: at (0.5,
  * 1.9e-4, 0) L it lost the circle's stable members.) xc itself when it is on the axis (no circle).
@@ -279,42 +319,13 @@ template <int N, class Residual, class Turn>
 std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double, N, 1>& xc, Residual residual,
                                                        Turn turn) {
   using VecN = Eigen::Matrix<double, N, 1>;
-  using MatN = Eigen::Matrix<double, N, N>;
   std::vector<VecN> out;
   if ((turn(xc, 0.5 * kPi) - xc).norm() <= 1e-9 * (1.0 + xc.norm())) {
     out.push_back(xc);
     return out;
   }
-  // The valley through x: *y, *g and *u (the smallest left singular vector, signed as u_ref); false where the chart
-  // fails.
-  auto valley = [&](VecN x, const VecN& u_ref, VecN* y, double* g, VecN* u) {
-    VecN R;
-    MatN J;
-    for (int it = 0; it < 3; ++it) {
-      if (!residual(x, &R)) return false;
-      for (int j = 0; j < N; ++j) {
-        VecN xp = x, Rp;
-        const double h = 1e-7 * std::max(1.0, std::fabs(x[j]));
-        xp[j] += h;
-        if (!residual(xp, &Rp)) return false;
-        J.col(j) = (Rp - R) / h;
-      }
-      Eigen::JacobiSVD<MatN> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      if (it == 2) {  // after two steps: the point, g and u
-        *u = svd.matrixU().col(N - 1);
-        if (u->dot(u_ref) < 0.0) *u = -*u;
-        *g = u->dot(R);
-        *y = x;
-        return true;
-      }
-      VecN c = svd.matrixU().transpose() * R;
-      const auto& sv = svd.singularValues();
-      for (int i = 0; i < N; ++i) c[i] = (i < N - 1 && sv[i] > 1e-12 * sv[0]) ? c[i] / sv[i] : 0.0;
-      const VecN d = svd.matrixV() * c;
-      const double dn = d.norm(), cap = 0.5 + 0.05 * x.norm();
-      x -= (dn > cap ? cap / dn : 1.0) * d;
-    }
-    return false;
+  auto valley = [&](const VecN& x, const VecN& u_ref, VecN* y, double* g, VecN* u) {
+    return valleyThrough<N>(x, u_ref, residual, y, g, u);
   };
   constexpr int K = 36;
   constexpr double kStep = 2.0 * kPi / K;
@@ -343,6 +354,106 @@ std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double
       illinois(t, gm, &ta, &tb, &ga, &gb, &side);
     }
     out.push_back(best);
+  }
+  return out;
+}
+
+/// Solutions whose keys (turned to m(0)_yz on +y) agree to this (scaled, relative) are compared by flatArcs.
+constexpr double kCircleKey = 0.05;
+/// flatArcs probes the arc between two neighbours at least this often [rad] (5 deg).
+constexpr double kFlatProbe = kPi / 36.0;
+
+/**
+ * Flat arcs of near-circles (a target beside a symmetric one). A held tip a distance d off the axis breaks each
+ * circle of the symmetric target by ~ d^2 only (in energy and in the residual along the circle: the target's
+ * symmetric part is all the first order sees), so below d ~ 1e-4 L the residual along part of a circle, or all of
+ * it, stays under what Newton accepts as converged (kFloorSlack times the rounding floor). Every start there stops
+ * where it lands, and the search listed 24-530 equilibria at poses 1e-12 to 3e-5 L off the axis. Here solutions on
+ * one circle (their keys, turned to m(0)_yz on +y, within kCircleKey) are sorted by the angle about x; two
+ * neighbours lie on one flat arc when each probe between them (one every kFlatProbe, at least one), brought onto
+ * the valley (valleyThrough), passes the same test (@p accepted(y): the largest |R|_inf Newton accepts at y). They
+ * cannot be told apart at the residual's resolution: one equilibrium, listed once, by the member of least
+ * @p potential (the elastic energy, minus F . r(L) for a dead load: it is resolved far below the residual, to its
+ * square). Returns per solution -1 (merged into another), or the number of solutions of its arc (1: alone); *span
+ * the arc's angle [rad] (2 pi: the whole circle is flat).
+ */
+template <int N, class Residual, class Turn, class Accepted>
+std::vector<int> flatArcs(const std::vector<Eigen::Matrix<double, N, 1>>& xs, const std::vector<double>& potential,
+                          Residual residual, Turn turn, Accepted accepted, std::vector<double>* span) {
+  using VecN = Eigen::Matrix<double, N, 1>;
+  const std::size_t n = xs.size();
+  std::vector<int> out(n, 1);
+  span->assign(n, 0.0);
+  if (n < 2) return out;
+  std::vector<double> phi(n);
+  std::vector<VecN> key(n);
+  std::vector<std::size_t> parent(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    phi[i] = std::atan2(xs[i][N - 1], xs[i][N - 2]);
+    key[i] = turn(xs[i], -phi[i]);
+    parent[i] = i;
+  }
+  auto root = [&](std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  auto offAxis = [&](std::size_t i) {
+    return std::hypot(xs[i][N - 2], xs[i][N - 1]) > 1e-6 * (1.0 + xs[i].template lpNorm<Eigen::Infinity>());
+  };
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n && offAxis(i); ++j) {
+      const double sc = 1.0 + std::max(key[i].template lpNorm<Eigen::Infinity>(),
+                                       key[j].template lpNorm<Eigen::Infinity>());
+      if (offAxis(j) && (key[i] - key[j]).template lpNorm<Eigen::Infinity>() <= kCircleKey * sc)
+        parent[root(j)] = root(i);
+    }
+  std::map<std::size_t, std::vector<std::size_t>> circles;
+  for (std::size_t i = 0; i < n; ++i) circles[root(i)].push_back(i);
+  for (auto& [r, members] : circles) {
+    const std::size_t m = members.size();
+    if (m < 2) continue;
+    std::sort(members.begin(), members.end(), [&](std::size_t a, std::size_t b) { return phi[a] < phi[b]; });
+    // link[k]: members k and k + 1 (cyclic) are on one flat arc; gap[k] the angle from k to k + 1.
+    std::vector<char> link(m, 0);
+    std::vector<double> gap(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      const std::size_t a = members[k], b = members[(k + 1) % m];
+      gap[k] = phi[b] - phi[a] + (k + 1 == m ? 2.0 * kPi : 0.0);
+      const int probes = std::max(1, static_cast<int>(std::ceil(gap[k] / kFlatProbe)));
+      bool flat = true;
+      for (int j = 1; j <= probes && flat; ++j) {
+        VecN y = turn(xs[a], gap[k] * j / (probes + 1)), u;
+        double g, rn = 0.0;
+        // (Two Gauss-Newton steps can fall short of the floor near a stiff straight rod; up to six.)
+        for (int pass = 0; pass < 3 && (pass == 0 || !(rn <= accepted(y))) && flat; ++pass)
+          flat = valleyThrough<N>(y, VecN::Zero(), residual, &y, &g, &u, &rn);
+        flat = flat && rn <= accepted(y);
+      }
+      link[k] = flat ? 1 : 0;
+    }
+    auto keep = [&](std::size_t first, std::size_t count, double angle) {  // the arc of `count` from member `first`
+      std::size_t best = members[first % m];
+      for (std::size_t c = 1; c < count; ++c) {
+        const std::size_t i = members[(first + c) % m];
+        if (potential[i] < potential[best]) best = i;
+      }
+      for (std::size_t c = 0; c < count; ++c) out[members[(first + c) % m]] = -1;
+      out[best] = static_cast<int>(count);
+      (*span)[best] = angle;
+    };
+    std::size_t k0 = 0;  // an arc's first member (its link from the previous one broken)
+    while (k0 < m && link[(k0 + m - 1) % m]) ++k0;
+    if (k0 == m) {  // the whole circle is flat
+      keep(0, m, 2.0 * kPi);
+      continue;
+    }
+    for (std::size_t c = 0; c < m;) {
+      std::size_t len = 1;
+      double angle = 0.0;
+      while (c + len < m && link[(k0 + c + len - 1) % m]) angle += gap[(k0 + c + len - 1) % m], ++len;
+      keep(k0 + c, len, angle);
+      c += len;
+    }
   }
   return out;
 }
@@ -389,6 +500,40 @@ std::vector<Vec3> planarStarts(G g, double lo, double hi, const Vec3& u, long* e
     m_prev = m, g_prev = gm, have_prev = true;
   }
   return out;
+}
+
+/// flatArcs on the search's equilibria (@p xs their scaled unknowns): the merged ones removed from res, the kept
+/// member of an arc of several noted.
+template <int N, class Potential, class Residual, class Turn, class Accepted>
+void mergeFlatArcs(const std::vector<Eigen::Matrix<double, N, 1>>& xs, Potential potential, Residual residual,
+                   Turn turn, Accepted accepted, ClampedSearchResult* res) {
+  std::vector<double> pot(xs.size()), span;
+  for (std::size_t i = 0; i < xs.size(); ++i) pot[i] = potential(res->equilibria[i]);
+  const std::vector<int> arcs = flatArcs<N>(xs, pot, residual, turn, accepted, &span);
+  std::vector<ClampedEquilibrium> kept;
+  for (std::size_t i = 0; i < arcs.size(); ++i) {
+    if (arcs[i] < 0) continue;
+    ClampedEquilibrium& e = res->equilibria[i];
+    if (arcs[i] > 1) {
+      char buf[240];
+      e.unresolved_circle = span[i] >= 2.0 * kPi;
+      if (e.unresolved_circle)
+        std::snprintf(buf, sizeof buf,
+                      "; one of %d solutions all around a near-circle of equilibria: the target's asymmetry breaks "
+                      "the circle below the residual's resolution (decided as one of a circle; the member of least "
+                      "potential energy)",
+                      arcs[i]);
+      else
+        std::snprintf(buf, sizeof buf,
+                      "; one of %d solutions along %.0f deg of a near-circle of equilibria on which the residual is "
+                      "at its rounding floor (one equilibrium at that resolution; the member of least potential "
+                      "energy)",
+                      arcs[i], span[i] * 180.0 / kPi);
+      e.message += buf;
+    }
+    kept.push_back(std::move(e));
+  }
+  res->equilibria = std::move(kept);
 }
 
 // --- Keys --------------------------------------------------------------------------------------------------
@@ -1096,10 +1241,17 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
         return clamped_internal::newtonPose(rod, target, res.symmetric, y, opt.max_iterations, &res.evaluations);
       });
   }
+  std::vector<Vec6> xs;
   for (const Vec6& x : found) {
     ClampedEquilibrium e = clamped_internal::poseEquilibrium(rod, target, res.symmetric, x, &res.evaluations);
-    if (e.ok()) res.equilibria.push_back(std::move(e));
+    if (e.ok()) res.equilibria.push_back(std::move(e)), xs.push_back(x);
   }
+  if (near_axis)
+    mergeFlatArcs<6>(
+        xs, [&](const ClampedEquilibrium& e) { return e.energy; },
+        [&](const Vec6& y, Vec6* R) { return poseResidualAt(rod, target, y, R); },
+        [](const Vec6& y, double t) { return turned(y, t); },
+        [&](const Vec6& y) { return clamped_internal::poseAcceptance(rod, target, y); }, &res);
   // A tip closer than L always has a stable (energy-minimising) equilibrium: when the atlas's starts gave none, the
   // stable equilibria of neighbouring poses continued here.
   if (opt.neighbour_fallback && target.position.norm() < L * (1.0 - 1e-9) &&
@@ -1188,6 +1340,11 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   // Symmetries of the load: mirror images (a plane through x that leaves F and the pseudo-vector M in place) and,
   // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
   const std::vector<double> mirrors = loadMirrors(F, M);
+  auto turnedM = [](const Vec3& y, double t) {
+    Vec3 z = y;
+    turn(t, &z[1], &z[2]);
+    return z;
+  };
   const double lateral = std::hypot(F.y(), F.z()) / (F.norm() + 1e-300) + std::hypot(M.y(), M.z()) / (M.norm() + 1.0);
   if (!res.symmetric && lateral < kNearAxis) {
     // Beside an axial load: the circles of the axial one (force and moment projected on x), sampled around x; each
@@ -1200,11 +1357,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
       const Vec3 xc = e.base_moment * (L / A);
       for (const Vec3& x : circleStarts<3>(
                xc, [&](const Vec3& y, Vec3* R) { return wrenchResidualAt(rod, force, torque, y, R); },
-               [](const Vec3& y, double t) {
-                 Vec3 z = y;
-                 turn(t, &z[1], &z[2]);
-                 return z;
-               }))
+               turnedM))
         circle.push_back(x);
     }
     runStarts(fromList(circle), std::numeric_limits<int>::max(), 0.0);
@@ -1219,11 +1372,17 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
                                               &res.evaluations);
       });
   }
+  std::vector<Vec3> xs;
   for (const Vec3& x : found) {
     ClampedEquilibrium e =
         clamped_internal::wrenchEquilibrium(rod, force, torque, res.symmetric, x, &res.evaluations);
-    if (e.ok()) res.equilibria.push_back(std::move(e));
+    if (e.ok()) res.equilibria.push_back(std::move(e)), xs.push_back(x);
   }
+  if (!res.symmetric && lateral < kNearAxis)
+    mergeFlatArcs<3>(
+        xs, [&](const ClampedEquilibrium& e) { return e.energy - force.dot(e.tip_pose.position); },
+        [&](const Vec3& y, Vec3* R) { return wrenchResidualAt(rod, force, torque, y, R); }, turnedM,
+        [&](const Vec3& y) { return clamped_internal::wrenchAcceptance(rod, force, torque, y); }, &res);
   if (opt.neighbour_fallback && !res.symmetric && !anyStable(rod, res.equilibria, StabilityBoundary::CANTILEVER))
     neighbourLoads(rod, force, torque, opt, &res);
   res.seconds = secondsSince(t0);

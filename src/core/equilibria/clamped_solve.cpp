@@ -379,7 +379,8 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
     const double dn = d.template lpNorm<Eigen::Infinity>();
     // At the rounding floor: the Newton step is below the unknowns' own rounding and |R| is small (the floor
     // estimate can be low by a modest factor where the closed form is ill-conditioned, e.g. near k = 1).
-    if (dn <= 8.0 * kEps * (1.0 + p->x.template lpNorm<Eigen::Infinity>()) && rn <= 1e3 * P.floor(p->x, t))
+    if (dn <= 8.0 * kEps * (1.0 + p->x.template lpNorm<Eigen::Infinity>()) &&
+        rn <= clamped_internal::kFloorSlack * P.floor(p->x, t))
       return done(true);
     if (!(dn <= cap)) d *= cap / dn;
     double alpha = 1.0;
@@ -1494,6 +1495,14 @@ bool newtonWrench(const Rod& rod, const Vec3& F, const Vec3& M, bool symmetric, 
   if (ok) *x = y;
   *evals += P.evals;
   return ok;
+}
+
+double poseAcceptance(const Rod& rod, const Pose& tip, const Vec6& x) {
+  return kFloorSlack * fixedPose(rod, tip, false).floor(x, 1.0);
+}
+
+double wrenchAcceptance(const Rod& rod, const Vec3& F, const Vec3& M, const Vec3& x) {
+  return kFloorSlack * fixedWrench(rod, F, M, false).floor(VecN<3>(x), 1.0);
 }
 
 ClampedEquilibrium poseEquilibrium(const Rod& rod, const Pose& tip, bool symmetric, const Vec6& x, long* evals) {

@@ -172,8 +172,10 @@ namespace {
 
 /// Whether @p eq is one of a circle of equilibria (physics.md §11): its target is invariant under rotations about x
 /// (held: tip on the x axis with a pure twist; cantilever: force and tip moment along x, to 1e-9 relative) and it is
-/// not itself invariant (its base wrench is not along x).
+/// not itself invariant (its base wrench is not along x); or the search found its near-circle flat all around
+/// (ClampedEquilibrium::unresolved_circle: the target's asymmetry is below the residual's resolution).
 bool onSymmetryCircle(const Rod& rod, const ClampedEquilibrium& eq, StabilityBoundary boundary) {
+  if (eq.unresolved_circle) return true;
   const double A = rod.stiffness.A, L = rod.length;
   const Vec3& n = eq.base_force;
   const Vec3& m0 = eq.base_moment;
@@ -245,7 +247,10 @@ StabilityVerdict clampedStability(const Rod& rod, const ClampedEquilibrium& eq, 
   // instability; otherwise the equilibrium is stable modulo the rotation when the rotation is the only null
   // direction at L (the Jacobian of the boundary residual has one zero singular value), neutral otherwise.
   constexpr double kSymmetryGap = 1e-6;
-  const std::string circle = "one of a circle of equilibria (the target is invariant under rotations about x)";
+  const std::string circle =
+      eq.unresolved_circle
+          ? "one of a near-circle of equilibria (the target's asymmetry breaks it below the residual's resolution)"
+          : "one of a circle of equilibria (the target is invariant under rotations about x)";
   if (v.critical_length > 0.0 && v.critical_length < 1.0 - kSymmetryGap) {
     v.note += "; " + circle + ": a conjugate point before the symmetry's neutral one at L";
     return v;
