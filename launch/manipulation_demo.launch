@@ -15,7 +15,7 @@
   <arg name="hold" default="2.0" doc="[s] pause after each stage"/>
   <arg name="rate" default="10.0" doc="[Hz] gripper steps a second"/>
   <arg name="start" default="[0.6, 0.3, 0.1]" doc="the start tip position [L], the base's orientation"/>
-  <arg name="via" default="[0.8, 0.0, -0.2]" doc="the approach's waypoint from the straight rod to the start [L]"/>
+  <arg name="via" default="[0.8, -0.1, -0.2]" doc="the approach's waypoint from the straight rod to the start [L]"/>
   <arg name="via_steps" default="10" doc="straight steps from the straight rod to the waypoint"/>
   <arg name="start_steps" default="20" doc="straight steps from the waypoint to the start"/>
   <arg name="steps" default="40" doc="poses of the straight gripper motion previewed"/>

@@ -18,7 +18,7 @@ that this script moves in tf; helix_rod_node follows the gripper (~grip_frame) a
 5. goal: the rod rests in the planned goal equilibrium (its base force within 1e-6 of the plan's).
 With ~loops 0 (rviz) it goes back along the reversed plan, previewed safe too, and again from stage 2.
 
-The default start, (0.6, 0.3, 0.1) L reached via (0.8, 0, -0.2) L in 10 + 20 steps, holds the rod in its
+The default start, (0.6, 0.3, 0.1) L reached via (0.8, -0.1, -0.2) L in 10 + 20 steps, holds the rod in its
 least-energy stable shape with m(0).z < -A/L (test/node/test_preview_tip_path.cpp and test/core/
 test_manipulation_preview.cpp take the same one; the straight approach would end in its other shape of equal energy).
 Its gripper turned about z by -1.5 rad (the default goal) in 40 steps snaps at pose 7 of 40, releasing about
@@ -33,7 +33,7 @@ Private parameters (SI units; positions in units of L, in the base frame):
   ~node [-] the rod's node ("helix_rod");  ~world [-] the fixed frame ("world");  ~gripper [-] the gripper's frame
   ("gripper");  ~adapter_rpy [rad] gripper -> grip_frame rotation ([0, -pi/2, 0]);
   ~start [L] the start tip position, the base's orientation ([0.6, 0.3, 0.1]);  ~via [L] the approach's waypoint
-  ([0.8, 0.0, -0.2]);  ~via_steps [-] straight steps from the straight rod to ~via (10; 0: no waypoint);
+  ([0.8, -0.1, -0.2]);  ~via_steps [-] straight steps from the straight rod to ~via (10; 0: no waypoint);
   ~start_steps [-] straight steps from there to ~start (20);
   ~goal [L] the goal tip position (empty: ~start);  ~goal_rotation [rad] rotation vector of the goal's frame
   ([0, 0, -1.5]);  ~steps [-] poses of the straight preview (40);  ~min_snap_energy [J] the preview's snap must
@@ -234,7 +234,7 @@ class Demo:
         self.gripper_frame = str(rospy.get_param("~gripper", "gripper"))
         rpy = [float(x) for x in rospy.get_param("~adapter_rpy", [0.0, -math.pi / 2, 0.0])]
         start = [float(x) for x in rospy.get_param("~start", [0.6, 0.3, 0.1])]
-        via = [float(x) for x in rospy.get_param("~via", [0.8, 0.0, -0.2])]
+        via = [float(x) for x in rospy.get_param("~via", [0.8, -0.1, -0.2])]
         self.via_steps = int(rospy.get_param("~via_steps", 10))
         self.start_steps = int(rospy.get_param("~start_steps", 20))
         goal = rospy.get_param("~goal", [])
@@ -373,8 +373,9 @@ class Demo:
             poses += [self.straight.lerp(self.via, (i + 1.0) / self.via_steps) for i in range(self.via_steps)]
         poses += [poses[-1].lerp(self.start, (i + 1.0) / self.start_steps) for i in range(self.start_steps)]
         # The first step from the straight rod buckles it: pushed in, the straight rod has no stable neighbour but
-        # the buckled shapes, and the node reports taking one as a snap from the straight rod (its margin tells how
-        # near-neutral they are; test_preview_tip_path.cpp's approach is the same). Every pose after it is checked.
+        # the buckled shapes, and the node takes the stable one; where they are too near-neutral to tell apart (a
+        # first step of ~1e-5 L) it may report that as a snap from the straight rod, which is allowed here
+        # (test_preview_tip_path.cpp's approach is the same). Every pose after it is checked.
         first = self.go(poses[1], "the approach, step 1 (buckling the straight rod)", allow_snap=True)
         c, k = self.follow(poses[1:], "the approach", done=1)
         m = c.base_wrench.torque

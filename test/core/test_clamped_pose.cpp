@@ -5,10 +5,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <vector>
 
 #include "clamped_testing.h"
 #include "helix_rod/equilibria/clamped.h"
+#include "helix_rod/equilibria/clamped_search.h"
+#include "helix_rod/stability/clamped_stability.h"
 #include "helix_rod/util.h"
 
 using namespace helix_rod::core;
@@ -134,14 +137,28 @@ TEST(ClampedPose, BeyondReachIsInvalidWithTheReason) {
 }
 
 TEST(ClampedPose, AFoldOnThePathIsNoEquilibriumWithTheReason) {
-  // Pushed in with a lateral offset: the rod buckles at once (first mode) and that branch folds early along the
-  // path (the buckled beam snaps under the end offset); the search still finds equilibria at the target.
-  const Rod rod = makeRod(3.89e9, 0.25, 5e-3, 0.04);
-  const Pose target = tipPose(rod, Vec3(0.9, 0.2, 0.0), Vec3::Zero());
-  const ClampedSolution s = solveClampedPose(rod, target);
+  // A steel rod held at (0.6, 0.3, 0.1) L in a stable equilibrium with m(0).z < -A/L, its end then turned about z by
+  // -0.75 rad: the branch folds on the way (test_manipulation_preview pins where, against a fine continuation). The
+  // continuation stops there with the reason; the search finds equilibria at the target, each landing there by the
+  // Cosserat integrator. (Before 2026-12-25 this test pushed the rod in from the straight pose with a lateral
+  // offset, where the continuation followed an arbitrary member of the buckled shapes' near-circle and "folded" at
+  // once: no fold of the rod, see PushedInWithALateralOffsetTheRodTakesTheStableBucklingWithoutAFold.)
+  const Rod rod = makeRod(200e9, 0.3, 2e-3, 0.5);
+  const double A = rod.stiffness.A, L = rod.length;
+  const Pose start_pose = tipPose(rod, Vec3(0.6, 0.3, 0.1), Vec3::Zero());
+  const ClampedSearchResult at_start = searchClampedPose(rod, start_pose);
+  const ClampedEquilibrium* start = nullptr;
+  for (const ClampedEquilibrium& e : at_start.equilibria)
+    if (clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE &&
+        e.base_moment.z() * L / A < -1.0 && (!start || e.energy < start->energy))
+      start = &e;
+  ASSERT_NE(start, nullptr) << "no stable equilibrium with m(0).z < -A/L at the start pose";
+  const Pose target = tipPose(rod, Vec3(0.6, 0.3, 0.1), Vec3(0.0, 0.0, -0.75));
+  const ClampedSolution s = continueClampedPose(rod, *start, target);
   EXPECT_EQ(s.status, Status::NO_EQUILIBRIUM);
   EXPECT_NE(s.message.find("fold"), std::string::npos) << s.message;
-  EXPECT_LT(s.stopped_at, 0.1);
+  EXPECT_GT(s.stopped_at, 0.0);
+  EXPECT_LT(s.stopped_at, 1.0);
   EXPECT_TRUE(s.last.ok());
   EXPECT_LT(s.last.residual, 1e-8);  // next to the fold J is nearly singular: converged to 1e-10 (unknowns) there
   ASSERT_FALSE(s.others.empty());
@@ -149,6 +166,45 @@ TEST(ClampedPose, AFoldOnThePathIsNoEquilibriumWithTheReason) {
     const TipCheck tc = cosseratLanding(rod, e, target);
     EXPECT_LT(tc.pos, 1e-10);
     EXPECT_LT(tc.frame, 1e-10);
+  }
+}
+
+TEST(ClampedPose, PushedInWithALateralOffsetTheRodTakesTheStableBucklingWithoutAFold) {
+  // From the straight pose in a straight line to a tip pulled in with a lateral offset (the base's orientation kept):
+  // the rod buckles at once into the first clamped-clamped mode, whose shapes lie on a near-circle about the base
+  // axis, broken only by ~ the offset squared (margins ~1e-9 to 1e-6 near the start). The stable member is the one
+  // bent across the plane of the offset. The continuation followed an arbitrary member there (picked where the
+  // circle is flat to the residual's resolution) and let its corrector drift along the circle: it stopped with "a
+  // fold" at 0.1 % to 24 % of the way, or ended on the unstable in-plane shape. Now at every fraction of the way
+  // (paper rod and steel rod) it ends STABLE and the Cosserat integrator lands it on the target; up to a tenth of
+  // the way it is the stable equilibrium of least energy the search (an independent computation: atlas starts,
+  // Newton, circle starts) finds there.
+  struct Case {
+    Rod rod;
+    Vec3 goal;
+  };
+  for (const Case& c : {Case{makeRod(3.89e9, 0.25, 5e-3, 0.04), Vec3(0.9, 0.2, 0.0)},
+                        Case{makeRod(200e9, 0.3, 2e-3, 0.5), Vec3(0.8, 0.1, 0.0)},
+                        Case{makeRod(200e9, 0.3, 2e-3, 0.5), Vec3(0.1, 0.1, 0.1)}}) {
+    for (double f : {0.002, 0.01, 0.03, 0.1, 1.0}) {
+      const Pose target = tipPose(c.rod, (1.0 - f) * Vec3(1.0, 0.0, 0.0) + f * c.goal, Vec3::Zero());
+      SCOPED_TRACE(::testing::Message() << "goal (" << c.goal.transpose() << ") L, fraction " << f);
+      ClampedOptions o = noSearch();
+      const ClampedSolution s = solveClampedPose(c.rod, target, o);
+      ASSERT_TRUE(s.ok()) << s.message;
+      EXPECT_EQ(s.message.find("fold"), std::string::npos) << s.message;
+      const StabilityVerdict v = clampedStability(c.rod, s.selected, StabilityBoundary::BOTH_CLAMPED);
+      EXPECT_EQ(v.stability, Stability::STABLE) << "margin " << v.margin << ": " << v.note;
+      const TipCheck tc = cosseratLanding(c.rod, s.selected, target);
+      EXPECT_LT(tc.pos, 1e-9);
+      EXPECT_LT(tc.frame, 1e-9);
+      if (f > 0.1) continue;  // near the start: the buckled family is the lowest there
+      double least = std::numeric_limits<double>::infinity();
+      for (const ClampedEquilibrium& e : searchClampedPose(c.rod, target).equilibria)
+        if (clampedStability(c.rod, e, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE)
+          least = std::min(least, e.energy);
+      EXPECT_NEAR(s.selected.energy, least, 1e-9 * (1.0 + least));
+    }
   }
 }
 

@@ -655,26 +655,32 @@ TEST(ClampedSearch, AContinuationThatStallsIsNotCalledAFold) {
 
 TEST(ClampedSearch, ASnapNeverGainsEnergy) {
   // The rod pulled in from the straight pose towards (0.1, 0.1, 0.1) L (the end's orientation kept), 0.2 % of the
-  // way: the first buckled shape, on a circle of equilibria broken only by the tiny lateral offset (margins ~1e-8).
-  // The continuation from the straight pose stops at 93 % of that path, where its branch on the near-circle folds
-  // (E = 0.0208 J). At that pose the search finds the near-circle's unstable members but not its stable ones, and
-  // stable equilibria of other families from 4.78 J up; the snap took the nearest of those in base wrench, 4.78 J,
-  // an impossible jump up in energy (a snap at a fixed tip pose releases energy). Now a landing place at the same
-  // pose lies below the start in energy, and the settle lands on the low family at the target (E ~ 0.022 J).
+  // way: the first buckled shape, on a circle of equilibria broken only by the tiny lateral offset (margins ~1e-8),
+  // two of its members stable and two not. The search also finds stable equilibria of other families from 4.78 J
+  // up. The snap from an unstable member took the nearest of those in base wrench, 4.78 J, an impossible jump up in
+  // energy (a snap at a fixed tip pose releases energy). Now a landing place at the same pose lies below the start
+  // in energy: each unstable member of the low near-circle snaps to a stable equilibrium below it, of its own family.
+  // (Until 2026-12-25 the start was the end of the continuation from the straight pose, which wandered round the
+  // near-circle and stopped at 93 % of that path; it now gets through, ClampedPose.PushedInWithALateralOffset...)
   const Rod rod = steelRod();
   const double L = rod.length, f = 0.002;
   const Pose tip{((1.0 - f) * Vec3(1.0, 0.0, 0.0) + f * Vec3(0.1, 0.1, 0.1)) * L, Quat::Identity()};
-  ClampedOptions opt;
-  opt.find_others = false;
-  ClampedSolution sol = solveClampedPose(rod, tip, opt);
-  ASSERT_FALSE(sol.ok()) << "the continuation now gets through: this test needs another pose";
-  ASSERT_TRUE(sol.last.ok()) << sol.message;
-  const double start_energy = sol.last.energy;
-  const SettledRod s = settleClamped(rod, &sol, ClampedTarget{true, Vec3::Zero(), Vec3::Zero(), tip});
-  std::printf("[ search   ] snap from E = %.6g J near the straight pose: %s\n", start_energy, s.note.c_str());
-  ASSERT_TRUE(sol.selected.ok()) << s.note;
-  EXPECT_EQ(s.verdict.stability, Stability::STABLE) << s.note;
-  EXPECT_LT(sol.selected.energy, 0.1) << "landed on a family 200 times higher in energy: " << s.note;
+  const ClampedSearchResult res = searchClampedPose(rod, tip);
+  int snapped = 0;
+  for (const ClampedEquilibrium& e : res.equilibria) {
+    if (e.energy > 0.1) continue;
+    const StabilityVerdict v = clampedStability(rod, e, StabilityBoundary::BOTH_CLAMPED);
+    if (v.stability != Stability::UNSTABLE) continue;
+    const SnapResult sn = snapClamped(rod, e, StabilityBoundary::BOTH_CLAMPED, v.mode);
+    std::printf("[ search   ] snap from E = %.10g J (margin %.2e) near the straight pose: %s\n", e.energy, v.margin,
+                sn.message.c_str());
+    ASSERT_TRUE(sn.ok) << sn.message;
+    EXPECT_EQ(sn.verdict.stability, Stability::STABLE) << sn.message;
+    EXPECT_LT(sn.equilibrium.energy, e.energy) << "a snap gained energy: " << sn.message;
+    EXPECT_LT(sn.equilibrium.energy, 0.1) << "landed on a family 200 times higher in energy: " << sn.message;
+    ++snapped;
+  }
+  EXPECT_EQ(snapped, 2);
 }
 
 TEST(ClampedSearch, BesideASymmetricPoseTheLeastEnergyIsAStableMemberOfItsCircle) {

@@ -90,14 +90,14 @@ void expectIndependentlySafe(const core::RodParameters& p, const HeldStart& star
 }
 
 // The issue's example: from the straight rod to (0.8, 0.1, 0) L with the base's orientation. The gripper sent
-// straight to the goal in one move snaps at path fraction 0.001 (test_manipulation_preview); the plan does not. The
+// straight to the goal in one move was said to snap at path fraction 0.001; that was the continuation's artefact
+// (test_manipulation_preview: it now settles on the stable buckled shape and does not snap); the plan does not. The
 // goal pose has at least two stable equilibria (the in-plane mirror images, margin 0.0034, and others across the
 // plane and twisted); the discrete Hessian agrees on every stable one and on the clearly unstable ones.
 TEST(ManipulationPlanner, TheIssuesExampleIsPlannedWithoutASnap) {
   const core::RodParameters p = steelRod();
   const Rod rod = Rod::fromParameters(p);
   const Pose goal = tipPose(p.length, Vec3(0.8, 0.1, 0.0));
-  ASSERT_FALSE(previewTipPath(p, HeldStart::straightRod(), {goal}).snaps.empty());
   const PlanOptions opt;
   const PlanResult r = planTipPath(p, HeldStart::straightRod(), goal, opt);
   expectIndependentlySafe(p, HeldStart::straightRod(), goal, opt, r);

@@ -95,13 +95,13 @@ TEST(ManipulationPreview, SnapIndexAndBothEquilibriaAgainstAFineContinuationAndT
 }
 
 // The issue's example: a steel rod (d = 2 mm, L = 0.5 m) whose tip is carried in a straight line from the straight
-// pose to (0.8, 0.1, 0) L with the base's orientation. Sent as one pose (what the issue measured) the continuation
-// from the straight rod starts at 0.1 % of the way in the buckled shape in the plane of the offset and folds at once.
-// Previewed as 100 poses the first step is short enough for the continuation to reach the buckled shape across that
-// plane, which is stable (the in-plane pair is not: the discrete rod's Hessian agrees on both, below) and is followed
-// to the goal without a snap. Pushed in from full reach, the straight rod's buckled shapes lie nearly on a circle
-// about the base axis, so which one a real rod takes is its imperfections' choice; what is pinned here is that every
-// verdict on the way is the discrete rod's.
+// pose to (0.8, 0.1, 0) L with the base's orientation. Pushed in from full reach, the straight rod's buckled shapes
+// lie nearly on a circle about the base axis; the pair across the plane of the offset is stable, the in-plane pair
+// is not (the discrete rod's Hessian agrees on both, below). Sent as one pose (what the issue measured) the
+// continuation from the straight rod used to start at 0.1 % of the way in the in-plane shape, an arbitrary member
+// picked where the circle is flat to the residual's resolution, and "fold" at once: a snap the rod does not make.
+// Now it settles on the stable shape across the plane as soon as the circle's breaking is resolved, as the preview
+// of 100 poses does, and neither snaps; both end in equilibria of the same energy (the pair are mirror images).
 TEST(ManipulationPreview, TheIssuesStraightGripperPathFromTheStraightRod) {
   const core::RodParameters p = steelRod();
   const double L = p.length;
@@ -111,12 +111,9 @@ TEST(ManipulationPreview, TheIssuesStraightGripperPathFromTheStraightRod) {
     return (straight - s.from.tip_pose.position).norm() / (straight - goal.position).norm();
   };
   const PathPreview one = previewTipPath(p, HeldStart::straightRod(), {goal});
-  ASSERT_EQ(one.snaps.size(), 1u) << one.reason;
-  EXPECT_EQ(one.snaps.front().index, 0u);
-  EXPECT_FALSE(one.snaps.front().from_at_target);
-  std::printf("[ preview ] one pose: folds at path fraction %.6f\n", foldFraction(one.snaps.front()));
-  EXPECT_NEAR(foldFraction(one.snaps.front()), 0.001, 0.0002);
-  EXPECT_TRUE(one.poses.front().ok);
+  for (const SnapEvent& ev : one.snaps)
+    ADD_FAILURE() << "one pose: a snap at path fraction " << foldFraction(ev) << ": " << one.reason;
+  ASSERT_TRUE(one.poses.front().ok) << one.poses.front().message;
   EXPECT_EQ(one.poses.front().verdict.stability, Stability::STABLE);
 
   std::vector<Pose> tips;
@@ -155,7 +152,12 @@ TEST(ManipulationPreview, TheIssuesStraightGripperPathFromTheStraightRod) {
   }
   EXPECT_EQ(across, 2);
   EXPECT_EQ(in_plane, 2);
-  std::printf("[ preview ] 100 poses: %zu snaps, min margin %.3g\n", pv.snaps.size(), pv.min_margin);
+  EXPECT_TRUE(pv.snaps.empty()) << pv.reason;
+  EXPECT_NEAR(one.poses.front().equilibrium.energy, pv.poses.back().equilibrium.energy,
+              1e-9 * pv.poses.back().equilibrium.energy);
+  std::printf("[ preview ] 100 poses: %zu snaps, min margin %.3g; one pose: E %.10g J, 100 poses: E %.10g J\n",
+              pv.snaps.size(), pv.min_margin, one.poses.front().equilibrium.energy,
+              pv.poses.back().equilibrium.energy);
 }
 
 // A safe path (small moves around a stable equilibrium with a large margin) is safe, and the limits decide.

@@ -240,42 +240,43 @@ class ClampedTest : public ::testing::Test {
   ros::ServiceClient client_;
 };
 
-// A fold on the way from the straight rod (the tip pushed in with a lateral offset: the first buckled mode snaps
-// early, test_clamped_pose.cpp): the node's first held pose. The quasi-static rod snaps there (issue 10): the node
-// publishes the stable equilibrium it snaps to (snapped, branch_lost, STABLE, the message says where), which holds
-// the target pose; the service answers the same and lists every equilibrium once.
+// The node's first held pose from the straight rod, the tip pushed in with a lateral offset: the rod buckles at once
+// into the first clamped-clamped mode, whose shapes lie on a near-circle about the base axis; the stable ones are
+// bent across the plane of the offset. The quasi-static rod takes that shape and follows it to the pose without a
+// snap (test_clamped_pose.cpp: PushedInWithALateralOffsetTheRodTakesTheStableBucklingWithoutAFold). Until 2026-12-25
+// the continuation followed an arbitrary member of the near-circle, "folded" early and reported a snap that the rod
+// does not make. The node publishes the continued equilibrium (STABLE, not snapped), which holds the target pose;
+// the service answers the same and lists every equilibrium once.
 // (First of the tip-pose tests: the node has no both-ends equilibrium yet, so it starts from the straight rod.)
-TEST_F(ClampedTest, AFoldOnThePathSnapsToAStableEquilibrium) {
-  const geometry_msgs::Pose fold = poseMsg(Vec3(0.9, 0.2, 0.0) * L, Quat::Identity());
+TEST_F(ClampedTest, TheFirstHeldPosePushedInWithAnOffsetContinuesWithoutASnap) {
+  const geometry_msgs::Pose pose = poseMsg(Vec3(0.9, 0.2, 0.0) * L, Quat::Identity());
   const std::size_t c0 = configCount();
-  publishPose(fold);
+  publishPose(pose);
   const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(20.0);
   while (configCount() == c0 && ros::WallTime::now() < end) ros::WallDuration(0.005).sleep();
-  ASSERT_GT(configCount(), c0) << "no configuration for the pose past the fold";
+  ASSERT_GT(configCount(), c0) << "no configuration for the first held pose";
   {
     std::lock_guard<std::mutex> l(inbox.mu);
     const RodConfiguration& c = inbox.configs.back();
-    EXPECT_TRUE(c.snapped) << c.message;
-    EXPECT_TRUE(c.branch_lost);
+    EXPECT_FALSE(c.snapped) << c.message;
+    EXPECT_FALSE(c.branch_lost) << c.message;
     EXPECT_EQ(c.stability, RodConfiguration::STABLE) << c.stability_note;
-    EXPECT_NE(c.message.find("path fraction"), std::string::npos) << c.message;
-    expectIntegratedTip(c, 1e-9, "the equilibrium the node snapped to");
+    EXPECT_NE(c.message.find("continued from the straight pose"), std::string::npos) << c.message;
+    expectIntegratedTip(c, 1e-9, "the continued equilibrium");
   }
   SolveRod srv;
   srv.request.mode = SolveRod::Request::CLAMPED_POSE;
-  srv.request.tip_pose = fold;
+  srv.request.tip_pose = pose;
   ASSERT_TRUE(call(client_, srv));
   EXPECT_TRUE(srv.response.success) << srv.response.message;
-  EXPECT_TRUE(srv.response.configuration.snapped);
+  EXPECT_FALSE(srv.response.configuration.snapped) << srv.response.message;
   EXPECT_EQ(srv.response.configuration.stability, RodConfiguration::STABLE);
-  EXPECT_NE(srv.response.message.find("snapped"), std::string::npos) << srv.response.message;
-  EXPECT_NE(srv.response.message.find("path fraction"), std::string::npos) << srv.response.message;
-  expectIntegratedTip(srv.response.configuration, 1e-9, "the service's snapped equilibrium");
+  expectIntegratedTip(srv.response.configuration, 1e-9, "the service's equilibrium");
   // Every equilibrium listed holds the target, each once, each with a verdict.
   EXPECT_FALSE(srv.response.branches.empty());
   for (const auto& b : srv.response.branches) {
-    expectIntegratedTip(b, 1e-9, "equilibrium at the fold's target");
-    verdict_checks::expectVerdict(b, "branch at the fold's target");
+    expectIntegratedTip(b, 1e-9, "equilibrium at the target");
+    verdict_checks::expectVerdict(b, "branch at the target");
   }
   expectDistinct(srv.response.branches);
 }

@@ -24,11 +24,12 @@ Pose turned(double f) { return tipPose(kStart, Vec3(0.0, 0.0, kTurn * f)); }
 
 TEST_F(ManipulationTest, PreviewFindsTheSnapAndThePlanAvoidsIt) {
   const double L = length(), A = rod().stiffness.A;
-  // The node holds the rod at the start pose, reached from the straight rod in 10 steps to (0.8, 0, -0.2) L and 20
-  // on (this approach selects the branch below without a snap; the straight one ends in its other shape of equal
-  // energy).
+  // The node holds the rod at the start pose, reached from the straight rod in 10 steps to (0.8, -0.1, -0.2) L and
+  // 20 on (this approach selects the branch below without a snap; the straight one ends in its other shape of equal
+  // energy; so did the approach through (0.8, 0, -0.2) L before the continuation settled on the stable buckled shape
+  // near the straight pose, 2026-12-25).
   RodConfiguration held;
-  const Vec3 via(0.8, 0.0, -0.2);
+  const Vec3 via(0.8, -0.1, -0.2);
   for (int i = 1; i <= 30; ++i) {
     const Vec3 p = i <= 10 ? Vec3(1.0, 0.0, 0.0) + (via - Vec3(1.0, 0.0, 0.0)) * (i / 10.0)
                            : via + (kStart - via) * ((i - 10) / 20.0);

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "clamped_newton.h"
+#include "near_circle.h"
 #include "worker_pair.h"
 #include "helix_rod/geometry/kd_tree.h"
 #include "helix_rod/stability/clamped_stability.h"
@@ -53,7 +54,10 @@ constexpr double kBasinForceWeight = 0.125;
 // Newton runs per batch of the search's two threads (Basins::tryBatched).
 constexpr int kSearchBatch = 8;
 
+using clamped_internal::illinois;
 using clamped_internal::rotationVector;
+using clamped_internal::circleStarts;
+using clamped_internal::valleyThrough;
 
 /// (y, z) of v turned by angle a about x.
 inline void turn(double a, double* y, double* z) {
@@ -247,115 +251,6 @@ bool wrenchResidualAt(const Rod& rod, const Vec3& force, const Vec3& torque, con
   if (!c.ok) return false;
   *R = (m0 - clampedPose(c, L).position.cross(force) - torque) * (L / A);
   return R->allFinite();
-}
-
-/// One step of regula falsi (Illinois): the bracket [*a, *b] with values *ga, *gb of opposite signs after the value
-/// gc at c inside it; the end kept twice in a row has its value halved (*side: the end replaced last, -1 a, +1 b).
-inline void illinois(double c, double gc, double* a, double* b, double* ga, double* gb, int* side) {
-  if ((gc > 0.0) == (*ga > 0.0)) {
-    *a = c, *ga = gc;
-    if (*side == -1) *gb *= 0.5;
-    *side = -1;
-  } else {
-    *b = c, *gb = gc;
-    if (*side == +1) *ga *= 0.5;
-    *side = +1;
-  }
-}
-
-/**
- * The valley of the residual beside a circle of solutions through @p x (circleStarts, flatArcs): two Gauss-Newton
- * steps across the circle (the SVD pseudo-inverse without its smallest singular direction, the circle's; forward
- * differences) bring x onto it. *y the point, *g the residual's component along the smallest left singular vector *u
- * (signed as @p u_ref), *rn the residual's |R|_inf there; false where the chart fails.
- */
-template <int N, class Residual>
-bool valleyThrough(Eigen::Matrix<double, N, 1> x, const Eigen::Matrix<double, N, 1>& u_ref, Residual& residual,
-                   Eigen::Matrix<double, N, 1>* y, double* g, Eigen::Matrix<double, N, 1>* u, double* rn = nullptr) {
-  using VecN = Eigen::Matrix<double, N, 1>;
-  using MatN = Eigen::Matrix<double, N, N>;
-  VecN R;
-  MatN J;
-  for (int it = 0; it < 3; ++it) {
-    if (!residual(x, &R)) return false;
-    for (int j = 0; j < N; ++j) {
-      VecN xp = x, Rp;
-      const double h = 1e-7 * std::max(1.0, std::fabs(x[j]));
-      xp[j] += h;
-      if (!residual(xp, &Rp)) return false;
-      J.col(j) = (Rp - R) / h;
-    }
-    Eigen::JacobiSVD<MatN> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    if (it == 2) {  // after two steps: the point, g and u
-      *u = svd.matrixU().col(N - 1);
-      if (u->dot(u_ref) < 0.0) *u = -*u;
-      *g = u->dot(R);
-      *y = x;
-      if (rn) *rn = R.template lpNorm<Eigen::Infinity>();
-      return true;
-    }
-    VecN c = svd.matrixU().transpose() * R;
-    const auto& sv = svd.singularValues();
-    for (int i = 0; i < N; ++i) c[i] = (i < N - 1 && sv[i] > 1e-12 * sv[0]) ? c[i] / sv[i] : 0.0;
-    const VecN d = svd.matrixV() * c;
-    const double dn = d.norm(), cap = 0.5 + 0.05 * x.norm();
-    x -= (dn > cap ? cap / dn : 1.0) * d;
-  }
-  return false;
-}
-
-/**
- * Starts beside a circle of solutions (a target near a symmetric one, whose circle passes through xc; @p turn turns
- * the unknowns about x). Newton meets a nearly singular Jacobian there (the circle is broken only by the target's
- * small asymmetry), so the circle is followed instead, on the valley of the residual (valleyThrough), where g is
- * what is left of the residual; g changes sign where the valley meets a solution. The valley is sampled at 36 turns
- * of xc; in each interval where g changes sign the angle is refined (regula falsi, Illinois, on the valley through
- * the interval's first point turned), and the point of the valley there is a start: on the solution to the
- * residual's accuracy, so Newton needs no step along the circle. (A chord of the samples instead misses the valley
- * by ~ r (1 - cos 5 deg) on a circle of radius r, and Newton from there meets the valley's curvature: at (0.5,
- * 1.9e-4, 0) L it lost the circle's stable members.) xc itself when it is on the axis (no circle).
- */
-template <int N, class Residual, class Turn>
-std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double, N, 1>& xc, Residual residual,
-                                                       Turn turn) {
-  using VecN = Eigen::Matrix<double, N, 1>;
-  std::vector<VecN> out;
-  if ((turn(xc, 0.5 * kPi) - xc).norm() <= 1e-9 * (1.0 + xc.norm())) {
-    out.push_back(xc);
-    return out;
-  }
-  auto valley = [&](const VecN& x, const VecN& u_ref, VecN* y, double* g, VecN* u) {
-    return valleyThrough<N>(x, u_ref, residual, y, g, u);
-  };
-  constexpr int K = 36;
-  constexpr double kStep = 2.0 * kPi / K;
-  std::array<VecN, K> y, u;
-  std::array<double, K> g;
-  std::array<bool, K> ok;
-  VecN u_prev = VecN::Zero();
-  for (int k = 0; k < K; ++k) {
-    ok[k] = valley(turn(xc, kStep * k), u_prev, &y[k], &g[k], &u[k]);
-    if (ok[k]) u_prev = u[k];
-  }
-  for (int k = 0; k < K; ++k) {
-    const int k1 = (k + 1) % K;
-    if (!ok[k] || !ok[k1] || !(g[k] * g[k1] <= 0.0)) continue;
-    // Regula falsi on the angle t from y[k] (g[k1] at t = kStep), at most 8 valleys.
-    double ta = 0.0, tb = kStep, ga = g[k], gb = g[k1];
-    VecN best = turn(y[k], ga == gb ? 0.5 * kStep : kStep * ga / (ga - gb));
-    int side = 0;
-    for (int i = 0; i < 8 && ga != gb; ++i) {
-      const double t = (ta * gb - tb * ga) / (gb - ga);
-      VecN ym, um;
-      double gm;
-      if (!valley(turn(y[k], t), u[k], &ym, &gm, &um)) break;
-      best = ym;
-      if (gm == 0.0 || std::fabs(tb - ta) < 1e-12) break;
-      illinois(t, gm, &ta, &tb, &ga, &gb, &side);
-    }
-    out.push_back(best);
-  }
-  return out;
 }
 
 /// Solutions whose keys (turned to m(0)_yz on +y) agree to this (scaled, relative) are compared by flatArcs.

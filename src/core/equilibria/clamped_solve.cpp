@@ -9,6 +9,7 @@
 
 #include "helix_rod/equilibria/clamped.h"
 #include "clamped_newton.h"
+#include "near_circle.h"
 #include "segmented_pose.h"
 #include "helix_rod/equilibria/clamped_search.h"
 #include "helix_rod/stability/clamped_stability.h"
@@ -426,6 +427,9 @@ bool newton(const PathProblem<N>& P, double t, Point<N>* p, int max_it, bool mon
   return done(rn <= tol(p->x));
 }
 
+/// The most a continuation's corrector beside a circle may move along it in one step [rad].
+constexpr double kCircleStepTurn = 0.1;
+
 /// Result of a continuation.
 template <int N>
 struct PathResult {
@@ -439,9 +443,12 @@ struct PathResult {
   bool at_fold = false;  ///< stopped because steps below min_step fail (a fold, or a stretch it cannot resolve)
 };
 
-/// Continuation of p0 (a solution at t = 0 with its Jacobian) to t = 1 (clamped.h, solveClampedWrench).
+/// Continuation of p0 (a solution at t = 0 with its Jacobian) to t = 1 (clamped.h, solveClampedWrench). @p settle: p0
+/// is a cold start picked near the straight pose, where a near-circle's member may be arbitrary (see the corrector
+/// beside a circle below).
 template <int N>
-PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const ClampedOptions& opt, double h0) {
+PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const ClampedOptions& opt, double h0,
+                           bool settle = false) {
   PathResult<N> out;
   Point<N> cur = p0;
   double t = 0.0, h = std::min(1.0, h0);
@@ -453,6 +460,10 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
   auto determined = [](const MatN<N>& J) { return Eigen::PartialPivLU<MatN<N>>(J).rcond() > 1e-6; };
   double det_sign =
       Eigen::PartialPivLU<MatN<N>>(cur.J).rcond() > 1e-12 ? (cur.J.determinant() >= 0.0 ? 1.0 : -1.0) : 0.0;
+  {
+    VecN<N> u0;
+    settle = settle && !P.symmetric && clamped_internal::besideACircle<N>(cur.J, cur.x, &u0);
+  }
   int total = 0;
   while (t < 1.0) {
     if (++total > opt.max_steps) {
@@ -460,6 +471,17 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
       break;
     }
     h = std::min(h, 1.0 - t);
+    // Beside a circle of solutions (near_circle.h: J's smallest singular direction the turn about x, ~1e-8 of the
+    // others beside a symmetric pose): the step along it rests on the Jacobian's least accurate direction (forward
+    // or central differences resolve ~1e-7 / 1e-9 of it; the chart there, a planar rod, has no exact derivative), and
+    // the corrector's tolerance let the point settle anywhere within ~0.4 rad along the circle, where Newton could not
+    // take it back: from the straight pose towards (0.1, 0.1, 0.1) L the path wandered round the circle and stopped
+    // at 0.24 % of the way, "a fold", while the followed member stays stable and smooth. There the predictor leaves
+    // the turn out and the corrector goes across the circle onto the residual's valley and along it to the nearest
+    // solution (circleRoots).
+    VecN<N> u_circle;
+    const bool circle = !P.symmetric && Eigen::PartialPivLU<MatN<N>>(cur.J).rcond() < 1e-6 &&
+                        clamped_internal::besideACircle<N>(cur.J, cur.x, &u_circle);
     // Tangent predictor: dx/dt = -J^-1 dR/dt.
     VecN<N> v = VecN<N>::Zero();
     {
@@ -473,7 +495,7 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
         have = P.residual(cur.x, std::min(1.0, t + dt), &Rt, &ch);
         if (have) Rdot = (Rt - cur.R) / (std::min(1.0, t + dt) - t);
       }
-      if (have && solveLinear<N>(cur.J, Rdot, &v, nullptr, P.symmetric)) v = -v;
+      if (have && solveLinear<N>(cur.J, Rdot, &v, nullptr, P.symmetric || circle)) v = -v;
       if (!v.allFinite()) v.setZero();
     }
     // Step length: at most a bounded predicted move of the unknowns (a sharp turn of the path gets small steps).
@@ -488,7 +510,81 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     q.iterations = 0;
     // Intermediate points to 1e-10 (relative), the end to the rounding floor.
     const double loose = tn < 1.0 ? 1e-10 * (1.0 + cur.x.template lpNorm<Eigen::Infinity>()) : 0.0;
-    bool ok = newton(P, tn, &q, 10, true, false, loose);
+    bool ok = false, flat = false;
+    if (circle) {
+      auto residualAt = [&](const VecN<N>& y, VecN<N>* R) {
+        ClampedRod ch;
+        return P.residual(y, tn, R, &ch);
+      };
+      // The solution: |R| at most the intermediate points' tolerance (the end's: the search's Newton's, kFloorSlack
+      // times the rounding floor).
+      auto floorAt = [&](const VecN<N>& y) { return clamped_internal::kFloorSlack * P.floor(y, tn); };
+      auto tolAt = [&](const VecN<N>& y) { return std::max(loose, floorAt(y)); };
+      // The point across the circle when it is flat there to the floor (every point of it a solution to the
+      // residual's resolution: flatArcs of clamped_search.cpp), else the nearest solution along the circle.
+      VecN<N> y, u;
+      double g0 = 0.0, rn0 = 0.0;
+      ok = clamped_internal::valleyThrough<N>(q.x, u_circle, residualAt, &y, &g0, &u, &rn0);
+      flat = ok && rn0 <= floorAt(y);
+      if (ok && !flat) {
+        VecN<N> roots[2], y0;
+        int n = 0;
+        ok = clamped_internal::circleRoots<N>(q.x, u_circle, residualAt, 0.5 * kPi, false, roots, &n, &y0, &rn0) &&
+             n > 0;
+        if (ok) {
+          y = roots[0];
+          // A smooth branch moves little along the circle per step (the predictor leaves that out); a solution far
+          // along it is another member, reached only where the followed one has met its partner (a fold on the
+          // circle): the step is refused, as Newton's would be, and the continuation halves it down to the fold.
+          // (Not while the member is still arbitrary, settle: the least-energy one is taken below.)
+          const double turn = std::remainder(std::atan2(y[N - 1], y[N - 2]) - std::atan2(q.x[N - 1], q.x[N - 2]),
+                                             2.0 * kPi);
+          ok = settle || std::fabs(turn) <= kCircleStepTurn;
+        }
+      }
+      ok = ok && P.residual(y, tn, &q.R, &q.chart) && fdJacobian(P, y, tn, q.R, &q.J);
+      if (ok) {
+        q.x = y;
+        q.exact = false;
+        q.iterations = N + 1;
+        ok = q.R.template lpNorm<Eigen::Infinity>() <= tolAt(y);
+      }
+    } else {
+      ok = newton(P, tn, &q, 10, true, false, loose);
+    }
+    // A cold start beside a circle (settle), or a point taken where the circle was flat, is one of its members
+    // picked where the circle may be flat to the residual's resolution, so which one is arbitrary (from the straight
+    // pose towards (0.8, 0.1, 0) L the in-plane buckled shape, unstable, was followed and "folded at once"). At the
+    // first point where the circle's breaking is resolved (circleStarts: its largest g above the floor) the rod takes
+    // its member of least energy: as the breaking grows out of the noise the rod slides down along the circle into a
+    // minimum (the start's least-energy rule, applied where it can tell). det J's sign is then taken afresh.
+    if (ok && settle) {
+      auto residualAt = [&](const VecN<N>& y, VecN<N>* R) {
+        ClampedRod ch;
+        return P.residual(y, tn, R, &ch);
+      };
+      double gmax = 0.0;
+      const std::vector<VecN<N>> members = clamped_internal::circleStarts<N>(
+          q.x, residualAt, [](const VecN<N>& z, double a) { return clamped_internal::turnedAboutX<N>(z, a); }, &gmax);
+      const double tol = std::max(loose, clamped_internal::kFloorSlack * P.floor(q.x, tn));
+      if (gmax > clamped_internal::kFloorSlack * P.floor(q.x, tn)) {
+        double least = std::numeric_limits<double>::infinity();
+        Point<N> best;
+        for (const VecN<N>& z : members) {
+          Point<N> c;
+          c.x = z;
+          if (!P.residual(z, tn, &c.R, &c.chart) || !(c.R.template lpNorm<Eigen::Infinity>() <= tol)) continue;
+          const double E = clampedEnergy(c.chart);
+          if (E < least && fdJacobian(P, z, tn, c.R, &c.J)) least = E, best = c;
+        }
+        if (least < std::numeric_limits<double>::infinity()) {
+          best.iterations = q.iterations;
+          q = best;
+          det_sign = 0.0;
+        }
+        settle = false;
+      }
+    }
     bool smooth = false;
     if (ok) {
       const double move = (q.x - cur.x).template lpNorm<Eigen::Infinity>();
@@ -527,6 +623,9 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
       out.iterations += q.iterations;
       cur = q;
       t = tn;
+      // A point taken where the circle is flat to the floor is an arbitrary member of it, as a cold start's (a held
+      // tip's: the least elastic energy is the rule there; a dead load's would be the least total potential).
+      if (flat && N == 6) settle = true;
       ++out.steps;
       // Broyden reaches the rounding floor in ~4 iterations from a good predictor.
       h = std::min(1.0, (q.iterations <= N + 1 ? 2.0 : (q.iterations <= N + 3 ? 1.25 : 0.7)) * h);
@@ -1128,7 +1227,7 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   // (Not on a symmetric path: its circles of solutions need the chart's minimum-norm steps, which the segments do
   // not take.)
   if (!Q.symmetric && opt.multiple_shooting) Q.stall_tension = kStallTension;
-  const PathResult<6> path = continuePath<6>(Q, start, opt, 1.0);
+  const PathResult<6> path = continuePath<6>(Q, start, opt, 1.0, !warm);
   sol.steps = path.steps;
   sol.rejected = path.rejected;
   if (path.ok) {
