@@ -57,6 +57,7 @@ constexpr int kSearchBatch = 8;
 using clamped_internal::illinois;
 using clamped_internal::rotationVector;
 using clamped_internal::circleStarts;
+using clamped_internal::turnedAboutX;
 using clamped_internal::valleyThrough;
 
 /// (y, z) of v turned by angle a about x.
@@ -64,14 +65,6 @@ inline void turn(double a, double* y, double* z) {
   const double c = std::cos(a), s = std::sin(a), y0 = *y, z0 = *z;
   *y = c * y0 - s * z0;
   *z = s * y0 + c * z0;
-}
-
-/// The scaled base wrench x turned by a about x.
-Vec6 turned(const Vec6& x, double a) {
-  Vec6 y = x;
-  turn(a, &y[1], &y[2]);
-  turn(a, &y[4], &y[5]);
-  return y;
 }
 
 /// A scaled base wrench as floats (atlas storage).
@@ -101,11 +94,11 @@ double basinDistance(const Vec6& a, const Vec6& b) {
  * (S r(L), S Q(L) S); the clamp (r = 0, Q = I) is its own image.
  */
 Vec6 mirrored(const Vec6& x, double beta) {
-  Vec6 y = turned(x, -beta);
+  Vec6 y = turnedAboutX<6>(x, -beta);
   y[2] = -y[2];
   y[3] = -y[3];
   y[4] = -y[4];
-  return turned(y, beta);
+  return turnedAboutX<6>(y, beta);
 }
 
 /// Angles of the planes through x in which the held target (r/L, Q) is (nearly, to 0.05 in pose) its own mirror.
@@ -255,6 +248,10 @@ bool wrenchResidualAt(const Rod& rod, const Vec3& force, const Vec3& torque, con
 
 /// Solutions whose keys (turned to m(0)_yz on +y) agree to this (scaled, relative) are compared by flatArcs.
 constexpr double kCircleKey = 0.05;
+/// Two neighbours on one flat arc have keys that agree to this (scaled, relative): on 216 poses 1e-12 to 3e-4 L off
+/// the axis the linked neighbours' keys differed by at most 2.9e-5. Another circle of the symmetric target within
+/// kCircleKey differs by more, and the probes alone cannot tell it (they start on the first member's circle).
+constexpr double kFlatKey = 1e-3;
 /// flatArcs probes the arc between two neighbours at least this often [rad] (5 deg).
 constexpr double kFlatProbe = kPi / 36.0;
 
@@ -265,17 +262,18 @@ constexpr double kFlatProbe = kPi / 36.0;
  * it, stays under what Newton accepts as converged (kFloorSlack times the rounding floor). Every start there stops
  * where it lands, and the search listed 24-530 equilibria at poses 1e-12 to 3e-5 L off the axis. Here solutions on
  * one circle (their keys, turned to m(0)_yz on +y, within kCircleKey) are sorted by the angle about x; two
- * neighbours lie on one flat arc when each probe between them (one every kFlatProbe, at least one), brought onto
+ * neighbours lie on one flat arc when their keys agree to kFlatKey and each probe between them (one every kFlatProbe, at least one), brought onto
  * the valley (valleyThrough), passes the same test (@p accepted(y): the largest |R|_inf Newton accepts at y). They
  * cannot be told apart at the residual's resolution: one equilibrium, listed once, by the member of least
  * @p potential (the elastic energy, minus F . r(L) for a dead load: it is resolved far below the residual, to its
  * square). Returns per solution -1 (merged into another), or the number of solutions of its arc (1: alone); *span
  * the arc's angle [rad] (2 pi: the whole circle is flat).
  */
-template <int N, class Residual, class Turn, class Accepted>
+template <int N, class Residual, class Accepted>
 std::vector<int> flatArcs(const std::vector<Eigen::Matrix<double, N, 1>>& xs, const std::vector<double>& potential,
-                          Residual residual, Turn turn, Accepted accepted, std::vector<double>* span) {
+                          Residual residual, Accepted accepted, std::vector<double>* span) {
   using VecN = Eigen::Matrix<double, N, 1>;
+  auto turn = [](const VecN& x, double a) { return turnedAboutX<N>(x, a); };
   const std::size_t n = xs.size();
   std::vector<int> out(n, 1);
   span->assign(n, 0.0);
@@ -315,7 +313,10 @@ std::vector<int> flatArcs(const std::vector<Eigen::Matrix<double, N, 1>>& xs, co
       const std::size_t a = members[k], b = members[(k + 1) % m];
       gap[k] = phi[b] - phi[a] + (k + 1 == m ? 2.0 * kPi : 0.0);
       const int probes = std::max(1, static_cast<int>(std::ceil(gap[k] / kFlatProbe)));
-      bool flat = true;
+      const double sc = 1.0 + std::max(key[a].template lpNorm<Eigen::Infinity>(),
+                                       key[b].template lpNorm<Eigen::Infinity>());
+      const double kd = (key[a] - key[b]).template lpNorm<Eigen::Infinity>() / sc;
+      bool flat = kd <= kFlatKey;
       for (int j = 1; j <= probes && flat; ++j) {
         VecN y = turn(xs[a], gap[k] * j / (probes + 1)), u;
         double g, rn = 0.0;
@@ -399,12 +400,12 @@ std::vector<Vec3> planarStarts(G g, double lo, double hi, const Vec3& u, long* e
 
 /// flatArcs on the search's equilibria (@p xs their scaled unknowns): the merged ones removed from res, the kept
 /// member of an arc of several noted.
-template <int N, class Potential, class Residual, class Turn, class Accepted>
+template <int N, class Potential, class Residual, class Accepted>
 void mergeFlatArcs(const std::vector<Eigen::Matrix<double, N, 1>>& xs, Potential potential, Residual residual,
-                   Turn turn, Accepted accepted, ClampedSearchResult* res) {
+                   Accepted accepted, ClampedSearchResult* res) {
   std::vector<double> pot(xs.size()), span;
   for (std::size_t i = 0; i < xs.size(); ++i) pot[i] = potential(res->equilibria[i]);
-  const std::vector<int> arcs = flatArcs<N>(xs, pot, residual, turn, accepted, &span);
+  const std::vector<int> arcs = flatArcs<N>(xs, pot, residual, accepted, &span);
   std::vector<ClampedEquilibrium> kept;
   for (std::size_t i = 0; i < arcs.size(); ++i) {
     if (arcs[i] < 0) continue;
@@ -1087,7 +1088,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
         [&](Vec6* x) {
           if (i >= nn.size()) return false;
           const auto& v = nn[i++];
-          *x = turned(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]);
+          *x = turnedAboutX<6>(fromFloat(atlas->held[v.second].x), a - atlas->held_angle[g][v.second]);
           return true;
         },
         opt.max_starts, kBasinRadius);
@@ -1122,8 +1123,7 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
       Vec6 xc;
       xc << e.base_force * (L * L / A), e.base_moment * (L / A);
       for (const Vec6& x : circleStarts<6>(
-               xc, [&](const Vec6& y, Vec6* R) { return poseResidualAt(rod, target, y, R); },
-               [](const Vec6& y, double t) { return turned(y, t); }))
+               xc, [&](const Vec6& y, Vec6* R) { return poseResidualAt(rod, target, y, R); }))
         circle.push_back(x);
     }
     runStarts(fromList(circle), std::numeric_limits<int>::max(), 0.0);
@@ -1145,7 +1145,6 @@ ClampedSearchResult searchClampedPose(const Rod& rod, const Pose& tip, const Cla
     mergeFlatArcs<6>(
         xs, [&](const ClampedEquilibrium& e) { return e.energy; },
         [&](const Vec6& y, Vec6* R) { return poseResidualAt(rod, target, y, R); },
-        [](const Vec6& y, double t) { return turned(y, t); },
         [&](const Vec6& y) { return clamped_internal::poseAcceptance(rod, target, y); }, &res);
   // A tip closer than L always has a stable (energy-minimising) equilibrium: when the atlas's starts gave none, the
   // stable equilibria of neighbouring poses continued here.
@@ -1194,7 +1193,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
           const std::size_t k = nn[i++].second;
           const Sample& smp = atlas->dead[k];
           const double turn_by = a - atlas->dead_angle[g][k];
-          const Vec6 s6 = turned(fromFloat(smp.x), turn_by);
+          const Vec6 s6 = turnedAboutX<6>(fromFloat(smp.x), turn_by);
           Vec3 t(smp.t[0], smp.t[1], smp.t[2]);
           turn(turn_by, &t[1], &t[2]);
           *x = consistentStart(F, M, t, s6.tail<3>());
@@ -1235,11 +1234,6 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   // Symmetries of the load: mirror images (a plane through x that leaves F and the pseudo-vector M in place) and,
   // for a nearly axial load, quarter turns about x (its solutions lie near circles about x).
   const std::vector<double> mirrors = loadMirrors(F, M);
-  auto turnedM = [](const Vec3& y, double t) {
-    Vec3 z = y;
-    turn(t, &z[1], &z[2]);
-    return z;
-  };
   const double lateral = std::hypot(F.y(), F.z()) / (F.norm() + 1e-300) + std::hypot(M.y(), M.z()) / (M.norm() + 1.0);
   if (!res.symmetric && lateral < kNearAxis) {
     // Beside an axial load: the circles of the axial one (force and moment projected on x), sampled around x; each
@@ -1251,8 +1245,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
     for (const ClampedEquilibrium& e : rs.equilibria) {
       const Vec3 xc = e.base_moment * (L / A);
       for (const Vec3& x : circleStarts<3>(
-               xc, [&](const Vec3& y, Vec3* R) { return wrenchResidualAt(rod, force, torque, y, R); },
-               turnedM))
+               xc, [&](const Vec3& y, Vec3* R) { return wrenchResidualAt(rod, force, torque, y, R); }))
         circle.push_back(x);
     }
     runStarts(fromList(circle), std::numeric_limits<int>::max(), 0.0);
@@ -1276,7 +1269,7 @@ ClampedSearchResult searchClampedWrench(const Rod& rod, const Vec3& force, const
   if (!res.symmetric && lateral < kNearAxis)
     mergeFlatArcs<3>(
         xs, [&](const ClampedEquilibrium& e) { return e.energy - force.dot(e.tip_pose.position); },
-        [&](const Vec3& y, Vec3* R) { return wrenchResidualAt(rod, force, torque, y, R); }, turnedM,
+        [&](const Vec3& y, Vec3* R) { return wrenchResidualAt(rod, force, torque, y, R); },
         [&](const Vec3& y) { return clamped_internal::wrenchAcceptance(rod, force, torque, y); }, &res);
   if (opt.neighbour_fallback && !res.symmetric && !anyStable(rod, res.equilibria, StabilityBoundary::CANTILEVER))
     neighbourLoads(rod, force, torque, opt, &res);

@@ -457,9 +457,10 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
   // offset squared), its sign is rounding and the last determined one is kept (a fold between is seen at the next
   // determined point: det J changes sign across a fold, and only touches zero beside a symmetric pose). A start
   // with no sign at all (rcond <= 1e-12: on a circle of solutions) takes it from the first determined point.
-  auto determined = [](const MatN<N>& J) { return Eigen::PartialPivLU<MatN<N>>(J).rcond() > 1e-6; };
-  double det_sign =
-      Eigen::PartialPivLU<MatN<N>>(cur.J).rcond() > 1e-12 ? (cur.J.determinant() >= 0.0 ? 1.0 : -1.0) : 0.0;
+  // (cur_rcond: cur.J's reciprocal condition, kept from the step that accepted cur; it also gates the circle below.)
+  auto rcondOf = [](const MatN<N>& J) { return Eigen::PartialPivLU<MatN<N>>(J).rcond(); };
+  double cur_rcond = rcondOf(cur.J);
+  double det_sign = cur_rcond > 1e-12 ? (cur.J.determinant() >= 0.0 ? 1.0 : -1.0) : 0.0;
   {
     VecN<N> u0;
     settle = settle && !P.symmetric && clamped_internal::besideACircle<N>(cur.J, cur.x, &u0);
@@ -480,7 +481,7 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     // the turn out and the corrector goes across the circle onto the residual's valley and along it to the nearest
     // solution (circleRoots).
     VecN<N> u_circle;
-    const bool circle = !P.symmetric && Eigen::PartialPivLU<MatN<N>>(cur.J).rcond() < 1e-6 &&
+    const bool circle = !P.symmetric && cur_rcond < 1e-6 &&
                         clamped_internal::besideACircle<N>(cur.J, cur.x, &u_circle);
     // Tangent predictor: dx/dt = -J^-1 dR/dt.
     VecN<N> v = VecN<N>::Zero();
@@ -510,12 +511,12 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     q.iterations = 0;
     // Intermediate points to 1e-10 (relative), the end to the rounding floor.
     const double loose = tn < 1.0 ? 1e-10 * (1.0 + cur.x.template lpNorm<Eigen::Infinity>()) : 0.0;
+    auto residualAt = [&](const VecN<N>& y, VecN<N>* R) {  // the residual at tn (near_circle.h's form)
+      ClampedRod ch;
+      return P.residual(y, tn, R, &ch);
+    };
     bool ok = false, flat = false;
     if (circle) {
-      auto residualAt = [&](const VecN<N>& y, VecN<N>* R) {
-        ClampedRod ch;
-        return P.residual(y, tn, R, &ch);
-      };
       // The solution: |R| at most the intermediate points' tolerance (the end's: the search's Newton's, kFloorSlack
       // times the rounding floor).
       auto floorAt = [&](const VecN<N>& y) { return clamped_internal::kFloorSlack * P.floor(y, tn); };
@@ -527,12 +528,10 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
       ok = clamped_internal::valleyThrough<N>(q.x, u_circle, residualAt, &y, &g0, &u, &rn0);
       flat = ok && rn0 <= floorAt(y);
       if (ok && !flat) {
-        VecN<N> roots[2], y0;
+        VecN<N> y0;
         int n = 0;
-        ok = clamped_internal::circleRoots<N>(q.x, u_circle, residualAt, 0.5 * kPi, false, roots, &n, &y0, &rn0) &&
-             n > 0;
+        ok = clamped_internal::circleRoots<N>(q.x, u_circle, residualAt, 0.5 * kPi, &y, &n, &y0, &rn0) && n > 0;
         if (ok) {
-          y = roots[0];
           // A smooth branch moves little along the circle per step (the predictor leaves that out); a solution far
           // along it is another member, reached only where the followed one has met its partner (a fold on the
           // circle): the step is refused, as Newton's would be, and the continuation halves it down to the fold.
@@ -559,13 +558,8 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     // its member of least energy: as the breaking grows out of the noise the rod slides down along the circle into a
     // minimum (the start's least-energy rule, applied where it can tell). det J's sign is then taken afresh.
     if (ok && settle) {
-      auto residualAt = [&](const VecN<N>& y, VecN<N>* R) {
-        ClampedRod ch;
-        return P.residual(y, tn, R, &ch);
-      };
       double gmax = 0.0;
-      const std::vector<VecN<N>> members = clamped_internal::circleStarts<N>(
-          q.x, residualAt, [](const VecN<N>& z, double a) { return clamped_internal::turnedAboutX<N>(z, a); }, &gmax);
+      const std::vector<VecN<N>> members = clamped_internal::circleStarts<N>(q.x, residualAt, &gmax);
       const double tol = std::max(loose, clamped_internal::kFloorSlack * P.floor(q.x, tn));
       if (gmax > clamped_internal::kFloorSlack * P.floor(q.x, tn)) {
         double least = std::numeric_limits<double>::infinity();
@@ -586,6 +580,7 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
       }
     }
     bool smooth = false;
+    double q_rcond = 0.0;
     if (ok) {
       const double move = (q.x - cur.x).template lpNorm<Eigen::Infinity>();
       const double corr = (q.x - cur.x - (tn - t) * v).template lpNorm<Eigen::Infinity>();
@@ -603,7 +598,8 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
         }
         // A rank-deficient Jacobian (a symmetric problem's circle of solutions, or det J within its rounding of 0)
         // has no sign to follow.
-        const bool degenerate = P.symmetric || !determined(q.J);
+        q_rcond = P.symmetric ? 0.0 : rcondOf(q.J);  // (not needed on a symmetric problem)
+        const bool degenerate = P.symmetric || !(q_rcond > 1e-6);
         if (degenerate || det_sign == 0.0) {
           if (!degenerate) det_sign = s;
           s = det_sign;
@@ -622,6 +618,7 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
     if (ok) {
       out.iterations += q.iterations;
       cur = q;
+      cur_rcond = q_rcond;
       t = tn;
       // A point taken where the circle is flat to the floor is an arbitrary member of it, as a cold start's (a held
       // tip's: the least elastic energy is the rule there; a dead load's would be the least total potential).

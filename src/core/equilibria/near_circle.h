@@ -109,13 +109,13 @@ bool besideACircle(const Eigen::Matrix<double, N, N>& J, const Eigen::Matrix<dou
  * Solutions on the valley beside a circle, nearest in angle to @p x0 (a point beside the circle, e.g. a
  * continuation's predicted point): g along the turn of the valley's point through x0 about x (valleyThrough, sign
  * from @p u_ref) is bracketed at angles +-0.01 rad growing by 2 up to @p max_angle (the last one max_angle itself),
- * and each bracket's root refined by regula falsi (Illinois, at most 16 valleys). @p both false: the nearest root on
- * either side (searched alternately); true: the nearest on each side. *n roots (0, 1 or 2) in @p roots, *y0 the
+ * and the first bracket's root refined by regula falsi (Illinois, at most 16 valleys): the nearest root on either side
+ * (the sides searched alternately). *n = 1 with the root in *root, 0 where none lies within max_angle; *y0 the
  * valley's point through x0 and *rn0 its |R|_inf; false where the chart fails there.
  */
 template <int N, class Residual>
 bool circleRoots(const Eigen::Matrix<double, N, 1>& x0, const Eigen::Matrix<double, N, 1>& u_ref,
-                 Residual residual, double max_angle, bool both, Eigen::Matrix<double, N, 1> roots[2], int* n,
+                 Residual residual, double max_angle, Eigen::Matrix<double, N, 1>* root, int* n,
                  Eigen::Matrix<double, N, 1>* y0, double* rn0) {
   using VecN = Eigen::Matrix<double, N, 1>;
   VecN u;
@@ -123,15 +123,14 @@ bool circleRoots(const Eigen::Matrix<double, N, 1>& x0, const Eigen::Matrix<doub
   *n = 0;
   if (!valleyThrough<N>(x0, u_ref, residual, y0, &g0, &u, rn0)) return false;
   if (g0 == 0.0) {
-    roots[(*n)++] = *y0;
+    *root = *y0;
+    *n = 1;
     return true;
   }
   double prev[2] = {0.0, 0.0}, gprev[2] = {g0, g0};
-  bool done[2] = {false, false};
   for (double r = std::min(0.01, max_angle); r <= max_angle;
        r = r < max_angle ? std::min(2.0 * r, max_angle) : 2.0 * r) {
     for (int side = 0; side < 2; ++side) {
-      if (done[side] || (!both && *n > 0)) continue;
       const double t = side == 0 ? r : -r;
       VecN yt, ut;
       double gt;
@@ -152,17 +151,18 @@ bool circleRoots(const Eigen::Matrix<double, N, 1>& x0, const Eigen::Matrix<doub
         if (gc == 0.0) break;
         illinois(c, gc, &a, &b, &ga, &gb, &last);
       }
-      roots[(*n)++] = best;
-      done[side] = true;
+      *root = best;
+      *n = 1;
+      return true;
     }
-    if ((done[0] && done[1]) || (!both && *n > 0) || r >= max_angle) break;
+    if (r >= max_angle) break;
   }
   return true;
 }
 
 /**
- * Starts beside a circle of solutions (a target near a symmetric one, whose circle passes through xc; @p turn turns
- * the unknowns about x). Newton meets a nearly singular Jacobian there (the circle is broken only by the target's
+ * Starts beside a circle of solutions (a target near a symmetric one, whose circle passes through xc; the unknowns
+ * turned about x by turnedAboutX). Newton meets a nearly singular Jacobian there (the circle is broken only by the target's
  * small asymmetry), so the circle is followed instead, on the valley of the residual (valleyThrough), where g is
  * what is left of the residual; g changes sign where the valley meets a solution. The valley is sampled at 36 turns
  * of xc; in each interval where g changes sign the angle is refined (regula falsi, Illinois, on the valley through
@@ -172,10 +172,11 @@ bool circleRoots(const Eigen::Matrix<double, N, 1>& x0, const Eigen::Matrix<doub
  * 1.9e-4, 0) L it lost the circle's stable members.) xc itself when it is on the axis (no circle). *gmax: the
  * largest |g| of the samples (how far the circle's breaking is resolved above the residual's floor).
  */
-template <int N, class Residual, class Turn>
+template <int N, class Residual>
 std::vector<Eigen::Matrix<double, N, 1>> circleStarts(const Eigen::Matrix<double, N, 1>& xc, Residual residual,
-                                                       Turn turn, double* gmax = nullptr) {
+                                                       double* gmax = nullptr) {
   using VecN = Eigen::Matrix<double, N, 1>;
+  auto turn = [](const VecN& x, double a) { return turnedAboutX<N>(x, a); };
   std::vector<VecN> out;
   if ((turn(xc, 0.5 * kPi) - xc).norm() <= 1e-9 * (1.0 + xc.norm())) {
     out.push_back(xc);
