@@ -9,8 +9,10 @@
 #include <vector>
 
 #include "clamped_testing.h"
+#include "search_reference.h"
 #include "helix_rod/equilibria/clamped.h"
 #include "helix_rod/equilibria/clamped_search.h"
+#include "helix_rod/reference/shooting.h"
 #include "helix_rod/stability/clamped_stability.h"
 #include "helix_rod/util.h"
 
@@ -206,6 +208,59 @@ TEST(ClampedPose, PushedInWithALateralOffsetTheRodTakesTheStableBucklingWithoutA
       EXPECT_NEAR(s.selected.energy, least, 1e-9 * (1.0 + least));
     }
   }
+}
+
+TEST(ClampedPose, PushedInANoiseLevelOffsetTheNearCircleIsDecidedAsOneOfACircle) {
+  // As above, a hundredth to a ten-thousandth of the way (offsets 1e-7 to 3e-5 L): the near-circle's breaking (~ the
+  // offset squared) stays below the residual's resolution all along the path, so the member the continuation ends on
+  // is arbitrary and its plain margin (+-1e-14 to 1e-10) is rounding: it was UNSTABLE on 12 of these 18 and the node
+  // then "snapped" to another member. Now such an end is decided as one of a circle (as the search decides a circle
+  // flat all around): STABLE with margin 0, said in the message. Independently (Kirchhoff ODE, no chart): the
+  // end's base wrench turned by 90 deg about x, polished at the target by the shooting reference, is an equilibrium
+  // to 1e-10 within 0.5 rad of where it started (measured: up to 0.39 rad), so the circle has equilibria a quarter
+  // turn apart at that accuracy; the reference's conjugate-point margin at the end is below 1e-9 (measured: 1e-14 to
+  // 2e-10, of either sign: the reference cannot decide it either); and the end is within 1e-3 (relative) of the
+  // least energy of the stable equilibria the search finds there.
+  struct Case {
+    Rod rod;
+    Vec3 goal;
+  };
+  int flagged = 0;
+  for (const Case& c : {Case{makeRod(3.89e9, 0.25, 5e-3, 0.04), Vec3(0.9, 0.2, 0.0)},
+                        Case{makeRod(200e9, 0.3, 2e-3, 0.5), Vec3(0.8, 0.1, 0.0)},
+                        Case{makeRod(200e9, 0.3, 2e-3, 0.5), Vec3(0.1, 0.1, 0.1)}}) {
+    for (double f : {1e-6, 1e-5, 3e-5, 1e-4, 3e-4}) {
+      const Pose target = tipPose(c.rod, (1.0 - f) * Vec3(1.0, 0.0, 0.0) + f * c.goal, Vec3::Zero());
+      SCOPED_TRACE(::testing::Message() << "goal (" << c.goal.transpose() << ") L, fraction " << f);
+      const ClampedSolution s = solveClampedPose(c.rod, target, noSearch());
+      ASSERT_TRUE(s.ok()) << s.message;
+      const StabilityVerdict v = clampedStability(c.rod, s.selected, StabilityBoundary::BOTH_CLAMPED);
+      EXPECT_EQ(v.stability, Stability::STABLE) << "margin " << v.margin << ": " << v.note;
+      double least = std::numeric_limits<double>::infinity();
+      for (const ClampedEquilibrium& e : searchClampedPose(c.rod, target).equilibria)
+        if (clampedStability(c.rod, e, StabilityBoundary::BOTH_CLAMPED).stability == Stability::STABLE)
+          least = std::min(least, e.energy);
+      EXPECT_NEAR(s.selected.energy, least, 1e-3 * least);
+      if (!s.selected.unresolved_circle) continue;
+      ++flagged;
+      EXPECT_EQ(v.margin, 0.0);
+      EXPECT_NE(s.message.find("near-circle"), std::string::npos) << s.message;
+      const Eigen::AngleAxisd quarter(0.5 * kPi, Vec3::UnitX());
+      const Vec3 n = quarter * s.selected.base_force, m0 = quarter * s.selected.base_moment;
+      ShootingOptions so;
+      so.central_differences = true;
+      so.ode.abs_tol = so.ode.rel_tol = 1e-13;
+      const ShootingResult sh = shootClampedPose(c.rod, target, n, m0, so);
+      EXPECT_LT(sh.residual, 1e-10) << sh.message;
+      const double turned_by =
+          std::remainder(std::atan2(sh.base_moment.z(), sh.base_moment.y()) - std::atan2(m0.z(), m0.y()), 2.0 * kPi);
+      EXPECT_LT(std::fabs(turned_by), 0.5) << "the reference moved " << turned_by << " rad along the circle";
+      const StabilityVerdict rv =
+          search_reference::referenceVerdict(c.rod, s.selected.base_force, s.selected.base_moment, true);
+      EXPECT_LT(std::fabs(rv.margin), 1e-9) << "the reference resolves the end's margin: " << rv.margin;
+    }
+  }
+  EXPECT_GE(flagged, 12);
 }
 
 TEST(ClampedPose, WarmContinuationAlongASweep) {

@@ -324,3 +324,24 @@ TEST(Follower, AGripperCarriedIntoAHighTensionKeepsItsBranchThroughTheSegmentedC
   EXPECT_GT(largest, 2000.0);
   EXPECT_GT(segmented, 2);
 }
+
+TEST(Follower, AFirstHeldPoseANoiseLevelOffsetFromTheAxisIsNotASnap) {
+  // The steel rod's first held pose a ten-thousandth and a hundred-thousandth of the way from the straight pose to
+  // (0.1, 0.1, 0.1) L (offsets 1.4e-5 and 1.4e-6 L): the near-circle of the first buckled shape is broken below the
+  // residual's resolution, the continuation's end is an arbitrary member (plain margins +-4e-11), and the follower
+  // reported UNSTABLE and "snapped" along the mode to another member, a jump the rod does not make. Now the end is
+  // decided as one of a circle (ClampedPose.PushedInANoiseLevelOffset...): STABLE, margin 0, no snap.
+  const core::RodParameters p = search_reference::steelParameters();
+  const double L = p.length;
+  for (double f : {1e-4, 1e-5}) {
+    SCOPED_TRACE(::testing::Message() << "fraction " << f);
+    RodFollower fo(p, options(true, true));
+    const Pose tip{((1.0 - f) * Vec3(1.0, 0.0, 0.0) + f * Vec3(0.1, 0.1, 0.1)) * L, Quat::Identity()};
+    const FollowOutcome o = fo.follow(Load::tipPose(tip));
+    ASSERT_TRUE(o.ok) << o.error;
+    EXPECT_FALSE(o.report.snapped) << o.report.message;
+    EXPECT_EQ(o.report.stability, Stability::STABLE) << o.report.stability_note;
+    EXPECT_NE(o.report.stability_note.find("near-circle"), std::string::npos) << o.report.stability_note;
+    EXPECT_LT((o.drawable()->tipPose().position - tip.position).norm(), 1e-9 * L);
+  }
+}

@@ -243,9 +243,10 @@ struct ClampedEquilibrium {
   /// jacobian is exact (from the chart's derivative, ClampedJacobian), not a difference or Broyden approximation.
   bool jacobian_exact = false;
   int jacobian_size = 0;  ///< 3 (dead load) or 6 (held tip)
-  /// One of a near-circle of equilibria that the search (clamped_search.h) found flat all around: the target's
-  /// asymmetry breaks the circle below the residual's resolution, so its members cannot be told apart and its
-  /// verdict (clampedStability) is that of one of a circle.
+  /// One of a near-circle of equilibria that the search (clamped_search.h) found flat all around, or that a held
+  /// tip's continuation reached without the circle's breaking ever rising above the residual's floor on the way
+  /// (docs/clamped.md, "noise-level offsets"): the target's asymmetry breaks the circle below the residual's
+  /// resolution, so its members cannot be told apart and its verdict (clampedStability) is that of one of a circle.
   bool unresolved_circle = false;
   bool ok() const { return status != Status::NO_EQUILIBRIUM && status != Status::INVALID_INPUT; }
 };

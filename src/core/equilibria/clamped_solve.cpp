@@ -441,6 +441,9 @@ struct PathResult {
   std::string why;   ///< why it stopped
   bool stalled = false;  ///< stopped early under a tension (PathProblem::stall_tension), not at min_step
   bool at_fold = false;  ///< stopped because steps below min_step fail (a fold, or a stretch it cannot resolve)
+  /// The end is one of a near-circle whose breaking was never resolved above the residual's floor on the way (a
+  /// cold start beside a circle, or a point taken where it was flat, not settled since): which member is arbitrary.
+  bool unsettled = false;
 };
 
 /// Continuation of p0 (a solution at t = 0 with its Jacobian) to t = 1 (clamped.h, solveClampedWrench). @p settle: p0
@@ -653,6 +656,7 @@ PathResult<N> continuePath(const PathProblem<N>& P, const Point<N>& p0, const Cl
   }
   out.end = cur;
   out.ok = t >= 1.0;
+  out.unsettled = settle;
   return out;
 }
 
@@ -1231,6 +1235,13 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
     sol.selected = makeEquilibrium<6>(Q, path.end, poseResidual(path.end.chart, tip), path.iterations + start.iterations);
     sol.status = sol.selected.status;
     sol.message = how + " in " + std::to_string(path.steps) + " steps" + (path.note.empty() ? "" : "; " + path.note);
+    // Beside a symmetric pose, a near-circle flat to the floor all the way: the member reached is arbitrary (its
+    // margin, ~1e-11, is rounding), so it is decided as one of a circle, as the search decides such a circle.
+    if (path.unsettled && !Q.symmetric) {
+      sol.selected.unresolved_circle = true;
+      sol.message += "; one of a near-circle of equilibria whose breaking stays below the residual's resolution "
+                     "(decided as one of a circle)";
+    }
     sol.selected.message = sol.message;
   } else {
     Pose at;
