@@ -1224,6 +1224,7 @@ ClampedSolution runPose(const Rod& rod, const Point<6>* warm, const Pose& from, 
   }
   // From a cold start the continuation runs in sigma = sqrt(path fraction) from sqrt(t_start) (see PoseProblem).
   PoseProblem Q = P;
+  Q.evals = 0;  // (the start's evaluations are P's, counted once below)
   if (!warm) Q.sqrt_start = std::sqrt(t_start);
   // (Not on a symmetric path: its circles of solutions need the chart's minimum-norm steps, which the segments do
   // not take.)
