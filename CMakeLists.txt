@@ -80,7 +80,10 @@ catkin_install_python(PROGRAMS scripts/load_sweep.py scripts/static_frames.py sc
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # --- Benchmarks and the error-vs-runtime report (bench/ owns its own CMakeLists) -------------------
-if(EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+# HELIX_ROD_BENCHMARKS=OFF leaves them out (the CI's all-sanitizer job: no test runs them, and the optimised job
+# before has built them).
+option(HELIX_ROD_BENCHMARKS "build the benchmarks and report generators (bench/)" ON)
+if(HELIX_ROD_BENCHMARKS AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
 

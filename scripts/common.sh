@@ -60,6 +60,8 @@ build_workspace() {
   local flags=(-DCMAKE_BUILD_TYPE=Release)
   # HELIX_ROD_CORE_GTEST=OFF: without test_core (see CMakeLists.txt); default ON.
   local core_gtest="-DHELIX_ROD_CORE_GTEST=${HELIX_ROD_CORE_GTEST:-ON}"
+  # HELIX_ROD_BENCHMARKS=OFF: without bench/ (see CMakeLists.txt); default ON.
+  local benchmarks="-DHELIX_ROD_BENCHMARKS=${HELIX_ROD_BENCHMARKS:-ON}"
   if [ -n "${HELIX_ROD_SANITIZE:-}" ]; then
     # e.g. HELIX_ROD_SANITIZE=address,undefined: the core, the node and every test binary instrumented.
     local f="-fsanitize=${HELIX_ROD_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all"
@@ -75,7 +77,7 @@ build_workspace() {
     export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
   fi
   log "building in $HELIX_ROD_WS ${HELIX_ROD_SANITIZE:+(sanitizers: $HELIX_ROD_SANITIZE)}"
-  (cd "$HELIX_ROD_WS" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 "${flags[@]}" "$core_gtest" "$@")
+  (cd "$HELIX_ROD_WS" && catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 "${flags[@]}" "$core_gtest" "$benchmarks" "$@")
 }
 
 source_workspace() {
